@@ -1,0 +1,329 @@
+#include "robot/robot_model.hpp"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
+namespace pgpc {
+namespace {
+
+inline Eigen::Vector2d unit(double a) { return {std::cos(a), std::sin(a)}; }
+/// d e(a) / da
+inline Eigen::Vector2d unit_perp(double a) { return {-std::sin(a), std::cos(a)}; }
+inline Eigen::Vector2d rotate(double phi, const Eigen::Vector2d& v) {
+  const double c = std::cos(phi), s = std::sin(phi);
+  return {c * v.x() - s * v.y(), s * v.x() + c * v.y()};
+}
+inline Eigen::Vector2d perp(const Eigen::Vector2d& v) { return {-v.y(), v.x()}; }
+
+void require(bool ok, const RobotDescription& d, const std::string& what) {
+  if (!ok) throw std::invalid_argument(d.source + ": " + what);
+}
+
+}  // namespace
+
+RobotModel::RobotModel(RobotDescription description)
+    : d_(std::move(description)), n_(d_.dof()), m_(d_.arm_count()) {
+  require(m_ >= n_, d_, "arms: need at least as many drives as DOF, got " + std::to_string(m_));
+  require(m_ <= kMaxArms, d_, "arms: at most " + std::to_string(kMaxArms) + " supported");
+  require(m_ >= 2, d_, "arms: a planar parallel robot needs at least two arms");
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const std::string at = "arms[" + std::to_string(i) + "].";
+    require(a.l1 > 0 && a.l2 > 0, d_, at + "l1, l2: must be > 0");
+    require(a.m1 >= 0 && a.m2 >= 0 && a.I1 >= 0 && a.I2 >= 0, d_, at + "masses and inertias: >= 0");
+    require(a.elbow == 1 || a.elbow == -1, d_, at + "elbow: must be +1 or -1");
+    require(a.gear_ratio > 0, d_, at + "gear_ratio: must be > 0");
+    require(a.torque_limit > 0, d_, at + "torque_limit: must be > 0");
+  }
+  require(d_.platform.mass > 0, d_, "platform.mass: must be > 0");
+  require(d_.platform.kind == PlatformKind::kPoint || d_.platform.inertia > 0, d_,
+          "platform.inertia: must be > 0 for a rigid platform");
+  T_.setZero(coordinate_count(), m_);
+  for (int i = 0; i < m_; ++i) T_(q1_index(i), i) = 1.0;
+}
+
+Eigen::Vector2d RobotModel::attachment_point(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                             int arm) const {
+  const Eigen::Vector2d p_WP = x.head<2>();
+  if (n_ == 2) return p_WP;
+  return p_WP + rotate(x(2), d_.arms[static_cast<std::size_t>(arm)].p_PC);
+}
+
+Eigen::Vector2d RobotModel::elbow_point(double q1, int arm) const {
+  const ArmDescription& a = d_.arms[static_cast<std::size_t>(arm)];
+  return a.p_WA + a.l1 * unit(q1);
+}
+
+void RobotModel::attachment_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x, int arm,
+                                     Eigen::Ref<Eigen::MatrixXd> J) const noexcept {
+  J.leftCols<2>().setIdentity();
+  if (n_ == 3) J.col(2) = perp(rotate(x(2), d_.arms[static_cast<std::size_t>(arm)].p_PC));
+}
+
+bool RobotModel::inverse_kinematics(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                    Eigen::Ref<Eigen::VectorXd> q1,
+                                    Eigen::Ref<Eigen::VectorXd> q2) const noexcept {
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const Eigen::Vector2d p_AC = attachment_point(x, i) - a.p_WA;
+    const double r = p_AC.norm();
+    if (!(r > 0.0)) return false;
+    // Law of cosines at A: angle between A->C and A->B.
+    const double c = (a.l1 * a.l1 + r * r - a.l2 * a.l2) / (2.0 * a.l1 * r);
+    if (!(c >= -1.0 && c <= 1.0)) return false;
+    const double base = std::atan2(p_AC.y(), p_AC.x());
+    q1(i) = base + a.elbow * std::acos(c);
+    const Eigen::Vector2d p_BC = p_AC - a.l1 * unit(q1(i));
+    q2(i) = std::atan2(p_BC.y(), p_BC.x());
+  }
+  return true;
+}
+
+bool RobotModel::physical_coordinates(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                      Eigen::Ref<Eigen::VectorXd> s) const noexcept {
+  s.head(n_) = x;
+  return inverse_kinematics(x, s.segment(n_, m_), s.segment(n_ + m_, m_));
+}
+
+double RobotModel::forward_kinematics(const Eigen::Ref<const Eigen::VectorXd>& q1,
+                                      Eigen::Ref<Eigen::VectorXd> x,
+                                      int max_iterations) const noexcept {
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxArms, kMaxDof> J(m_, n_);
+  DriveVector residual(m_);
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, 2> dC(2, n_);
+  Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> dC_t(2, n_);
+  Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxArms, kMaxDof>>
+      qr(m_, n_);
+  PoseVector step(n_);
+  for (int it = 0; it < max_iterations; ++it) {
+    for (int i = 0; i < m_; ++i) {
+      const Eigen::Vector2d p_BC = attachment_point(x, i) - elbow_point(q1(i), i);
+      const double len = p_BC.norm();
+      residual(i) = len - d_.arms[static_cast<std::size_t>(i)].l2;
+      attachment_jacobian(x, i, dC_t);
+      J.row(i).noalias() = (p_BC / len).transpose() * dC_t;
+    }
+    qr.compute(J);
+    step.noalias() = qr.solve(residual);
+    x -= step;
+    if (!step.allFinite()) return std::numeric_limits<double>::quiet_NaN();
+    if (step.norm() < 1e-14 * (1.0 + x.norm())) {
+      for (int i = 0; i < m_; ++i) {
+        residual(i) = (attachment_point(x, i) - elbow_point(q1(i), i)).norm() -
+                      d_.arms[static_cast<std::size_t>(i)].l2;
+      }
+      return residual.norm();
+    }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+void RobotModel::constraints(const Eigen::Ref<const Eigen::VectorXd>& s,
+                             Eigen::Ref<Eigen::VectorXd> f) const noexcept {
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    f.segment<2>(2 * i) = a.p_WA + a.l1 * unit(s(q1_index(i))) + a.l2 * unit(s(q2_index(i))) -
+                          attachment_point(s.head(n_), i);
+  }
+}
+
+void RobotModel::constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                     Eigen::Ref<Eigen::MatrixXd> Phi_s) const noexcept {
+  Phi_s.setZero();
+  Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> dC(2, n_);
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    attachment_jacobian(s.head(n_), i, dC);
+    Phi_s.block(2 * i, 0, 2, n_) = -dC;
+    Phi_s.block<2, 1>(2 * i, q1_index(i)) = a.l1 * unit_perp(s(q1_index(i)));
+    Phi_s.block<2, 1>(2 * i, q2_index(i)) = a.l2 * unit_perp(s(q2_index(i)));
+  }
+}
+
+void RobotModel::constraint_rate_product(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                         const Eigen::Ref<const Eigen::VectorXd>& ds,
+                                         Eigen::Ref<Eigen::VectorXd> out) const noexcept {
+  // d/dt of Phi_s times s': the second derivative of e(a) is -e(a), of Rot(phi) is -Rot(phi).
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const double dq1 = ds(q1_index(i)), dq2 = ds(q2_index(i));
+    Eigen::Vector2d v = -a.l1 * dq1 * dq1 * unit(s(q1_index(i))) -
+                        a.l2 * dq2 * dq2 * unit(s(q2_index(i)));
+    if (n_ == 3) v += ds(2) * ds(2) * rotate(s(2), a.p_PC);
+    out.segment<2>(2 * i) = v;
+  }
+}
+
+void RobotModel::mass_matrix(const Eigen::Ref<const Eigen::VectorXd>& s,
+                             Eigen::Ref<Eigen::MatrixXd> M) const noexcept {
+  M.setZero();
+  M(0, 0) = M(1, 1) = d_.platform.mass;
+  if (n_ == 3) M(2, 2) = d_.platform.inertia;
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const int j1 = q1_index(i), j2 = q2_index(i);
+    // Proximal link about A; distal link with its centre of mass at B + r2 e(q2).
+    M(j1, j1) = a.I1 + a.m1 * a.r1 * a.r1 + a.m2 * a.l1 * a.l1;
+    M(j2, j2) = a.I2 + a.m2 * a.r2 * a.r2;
+    M(j1, j2) = M(j2, j1) = a.m2 * a.l1 * a.r2 * std::cos(s(j1) - s(j2));
+  }
+}
+
+void RobotModel::right_side(const Eigen::Ref<const Eigen::VectorXd>& s,
+                            const Eigen::Ref<const Eigen::VectorXd>& ds,
+                            Eigen::Ref<Eigen::VectorXd> g) const noexcept {
+  g.setZero();
+  const Eigen::Vector2d& gv = d_.gravity;
+  g.head<2>() = d_.platform.mass * gv;
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const int j1 = q1_index(i), j2 = q2_index(i);
+    const double q1 = s(j1), q2 = s(j2), dq1 = ds(j1), dq2 = ds(j2);
+    const double c = a.m2 * a.l1 * a.r2 * std::sin(q1 - q2);
+    // Lagrange's equations of T = 1/2 M11 dq1^2 + M12(q1 - q2) dq1 dq2 + 1/2 M22 dq2^2.
+    g(j1) = -c * dq2 * dq2 + (a.m1 * a.r1 + a.m2 * a.l1) * gv.dot(unit_perp(q1));
+    g(j2) = c * dq1 * dq1 + a.m2 * a.r2 * gv.dot(unit_perp(q2));
+  }
+}
+
+double RobotModel::kinetic_energy(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                  const Eigen::Ref<const Eigen::VectorXd>& ds) const noexcept {
+  MassMatrix M(coordinate_count(), coordinate_count());
+  mass_matrix(s, M);
+  return 0.5 * ds.dot(M * ds);
+}
+
+double RobotModel::potential_energy(const Eigen::Ref<const Eigen::VectorXd>& s) const noexcept {
+  const Eigen::Vector2d& gv = d_.gravity;
+  double V = -d_.platform.mass * gv.dot(s.head<2>());
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const Eigen::Vector2d e1 = unit(s(q1_index(i))), e2 = unit(s(q2_index(i)));
+    V -= a.m1 * gv.dot(a.p_WA + a.r1 * e1);
+    V -= a.m2 * gv.dot(a.p_WA + a.l1 * e1 + a.r2 * e2);
+  }
+  return V;
+}
+
+bool RobotModel::null_space_basis(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                  Eigen::Ref<Eigen::MatrixXd> R) const noexcept {
+  // Phi_q is block diagonal (one 2x2 block per arm), so R_q = Phi_q^{-1} dC/dx arm by arm.
+  R.setZero();
+  R.topRows(n_).setIdentity();
+  Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> dC(2, n_);
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    Eigen::Matrix2d Phi_q;
+    Phi_q.col(0) = a.l1 * unit_perp(s(q1_index(i)));
+    Phi_q.col(1) = a.l2 * unit_perp(s(q2_index(i)));
+    const double det = Phi_q.determinant();
+    if (!(std::abs(det) > 1e-12 * a.l1 * a.l2)) return false;
+    attachment_jacobian(s.head(n_), i, dC);
+    const Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> Rq = Phi_q.inverse() * dC;
+    R.row(q1_index(i)) = Rq.row(0);
+    R.row(q2_index(i)) = Rq.row(1);
+  }
+  return true;
+}
+
+void RobotModel::null_space_basis_rate(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                       const Eigen::Ref<const Eigen::MatrixXd>& R,
+                                       const Eigen::Ref<const Eigen::VectorXd>& dx,
+                                       Eigen::Ref<Eigen::MatrixXd> dR) const noexcept {
+  // From Phi_q R_q = dC/dx:  R_q' = Phi_q^{-1} ((dC/dx)' - Phi_q' R_q), with q' = R_q x'.
+  dR.setZero();
+  Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> rhs(2, n_);
+  for (int i = 0; i < m_; ++i) {
+    const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
+    const int j1 = q1_index(i), j2 = q2_index(i);
+    const double dq1 = R.row(j1).dot(dx), dq2 = R.row(j2).dot(dx);
+    Eigen::Matrix2d Phi_q, dPhi_q;
+    Phi_q.col(0) = a.l1 * unit_perp(s(j1));
+    Phi_q.col(1) = a.l2 * unit_perp(s(j2));
+    dPhi_q.col(0) = -a.l1 * dq1 * unit(s(j1));
+    dPhi_q.col(1) = -a.l2 * dq2 * unit(s(j2));
+    rhs.setZero();
+    if (n_ == 3) rhs.col(2) = -dx(2) * rotate(s(2), a.p_PC);
+    Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> Rq(2, n_);
+    Rq.row(0) = R.row(j1);
+    Rq.row(1) = R.row(j2);
+    rhs.noalias() -= dPhi_q * Rq;
+    const Eigen::Matrix<double, 2, Eigen::Dynamic, 0, 2, kMaxDof> dRq = Phi_q.inverse() * rhs;
+    dR.row(j1) = dRq.row(0);
+    dR.row(j2) = dRq.row(1);
+  }
+}
+
+SingularityMeasure RobotModel::singularity(const Eigen::Ref<const Eigen::VectorXd>& s,
+                                           const Eigen::Ref<const Eigen::MatrixXd>& R) const noexcept {
+  SingularityMeasure out;
+  out.leg = 1.0;
+  for (int i = 0; i < m_; ++i) {
+    out.leg = std::min(out.leg, std::abs(std::sin(s(q2_index(i)) - s(q1_index(i)))));
+  }
+  DriveJacobian S = R.middleRows(n_, m_);
+  S.leftCols<2>() *= d_.characteristic_length;
+  Eigen::JacobiSVD<DriveJacobian> svd(S);
+  const auto& sv = svd.singularValues();
+  out.actuation = sv(0) > 0.0 ? sv(sv.size() - 1) / sv(0) : 0.0;
+  return out;
+}
+
+bool RobotModel::singularity_at(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                SingularityMeasure& out) const noexcept {
+  CoordinateVector s(coordinate_count());
+  NullSpaceBasis R(coordinate_count(), n_);
+  if (!physical_coordinates(x, s)) return false;
+  if (!null_space_basis(s, R)) {
+    out = SingularityMeasure{};
+    return true;
+  }
+  out = singularity(s, R);
+  return true;
+}
+
+void RobotModel::resize(ReducedTerms& t) const {
+  const int ns = coordinate_count();
+  t.s.resize(ns);
+  t.ds.resize(ns);
+  t.R.resize(ns, n_);
+  t.dR.resize(ns, n_);
+  t.M.resize(ns, ns);
+  t.g.resize(ns);
+  t.Mr.resize(n_, n_);
+  t.h.resize(n_);
+  t.Rg.resize(n_);
+  t.RtT.resize(n_, m_);
+}
+
+bool RobotModel::reduced_terms(const Eigen::Ref<const Eigen::VectorXd>& x,
+                               const Eigen::Ref<const Eigen::VectorXd>& dx,
+                               ReducedTerms& t) const noexcept {
+  if (!physical_coordinates(x, t.s)) return false;
+  if (!null_space_basis(t.s, t.R)) return false;
+  t.ds.noalias() = t.R * dx;
+  null_space_basis_rate(t.s, t.R, dx, t.dR);
+  mass_matrix(t.s, t.M);
+  right_side(t.s, t.ds, t.g);
+  t.Mr.noalias() = t.R.transpose() * t.M * t.R;
+  t.h.noalias() = t.R.transpose() * (t.M * (t.dR * dx));
+  t.Rg.noalias() = t.R.transpose() * t.g;
+  t.RtT = t.R.middleRows(n_, m_).transpose();
+  t.Mr_llt.compute(t.Mr);
+  return t.Mr_llt.info() == Eigen::Success;
+}
+
+void RobotModel::reduced_acceleration(const ReducedTerms& t,
+                                      const Eigen::Ref<const Eigen::VectorXd>& FM,
+                                      Eigen::Ref<Eigen::VectorXd> ddx) const noexcept {
+  ddx = t.Rg - t.h + FM;
+  t.Mr_llt.solveInPlace(ddx);
+}
+
+}  // namespace pgpc

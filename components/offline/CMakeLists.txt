@@ -1,0 +1,5 @@
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/gpc_offline.cpp)
+  add_executable(gpc_offline gpc_offline.cpp)
+  target_link_libraries(gpc_offline PRIVATE pgpc_loop)
+  pgpc_warnings(gpc_offline)
+endif()

@@ -1,0 +1,197 @@
+// Kinematics and Jacobians of the robot model: (3), (4), (5) and the DAE terms of (1).
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "config/config_node.hpp"
+#include "test_robots.hpp"
+
+namespace pgpc {
+namespace {
+
+using test::load_shipped_robot;
+using test::test_pose;
+
+class RobotModelTest : public ::testing::TestWithParam<std::string> {
+ protected:
+  RobotModel model_ = load_shipped_robot(GetParam());
+
+  /// Seeded poses spread over a few centimetres and a few tenths of a radian.
+  std::vector<Eigen::VectorXd> poses() const {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<double> p(-0.03, 0.03), r(-0.2, 0.2);
+    std::vector<Eigen::VectorXd> out;
+    for (int i = 0; i < 20; ++i) out.push_back(test_pose(model_, p(rng), p(rng), r(rng)));
+    return out;
+  }
+  Eigen::VectorXd s_of(const Eigen::VectorXd& x) const {
+    Eigen::VectorXd s(model_.coordinate_count());
+    EXPECT_TRUE(model_.physical_coordinates(x, s));
+    return s;
+  }
+  Eigen::MatrixXd R_of(const Eigen::VectorXd& s) const {
+    Eigen::MatrixXd R(model_.coordinate_count(), model_.dof());
+    EXPECT_TRUE(model_.null_space_basis(s, R));
+    return R;
+  }
+};
+
+TEST_P(RobotModelTest, InverseKinematicsSatisfiesTheConstraints) {
+  for (const auto& x : poses()) {
+    Eigen::VectorXd f(2 * model_.arm_count());
+    model_.constraints(s_of(x), f);
+    EXPECT_LT(f.norm(), 1e-14);
+  }
+}
+
+TEST_P(RobotModelTest, NullSpaceBasisAnnihilatesConstraintJacobian) {
+  for (const auto& x : poses()) {
+    const Eigen::VectorXd s = s_of(x);
+    Eigen::MatrixXd Phi(2 * model_.arm_count(), model_.coordinate_count());
+    model_.constraint_jacobian(s, Phi);
+    const Eigen::MatrixXd R = R_of(s);
+    EXPECT_LT((Phi * R).norm(), 1e-12 * Phi.norm() * R.norm());
+    EXPECT_TRUE(R.topRows(model_.dof()).isIdentity(0.0));  // R_x = I
+  }
+}
+
+TEST_P(RobotModelTest, ConstraintJacobianMatchesFiniteDifferences) {
+  const double h = 1e-6;
+  for (const auto& x : poses()) {
+    const Eigen::VectorXd s = s_of(x);
+    Eigen::MatrixXd Phi(2 * model_.arm_count(), model_.coordinate_count());
+    model_.constraint_jacobian(s, Phi);
+    Eigen::VectorXd fp(2 * model_.arm_count()), fm(2 * model_.arm_count());
+    for (int j = 0; j < model_.coordinate_count(); ++j) {
+      Eigen::VectorXd sp = s, sm = s;
+      sp(j) += h;
+      sm(j) -= h;
+      model_.constraints(sp, fp);
+      model_.constraints(sm, fm);
+      EXPECT_LT(((fp - fm) / (2 * h) - Phi.col(j)).norm(), 1e-8) << "column " << j;
+    }
+  }
+}
+
+// (5): R_q1 is the geometric Jacobian dq1(x)/dx, and the whole R is ds(x)/dx.
+TEST_P(RobotModelTest, NullSpaceBasisIsTheGeometricJacobian) {
+  const double h = 1e-6;
+  for (const auto& x : poses()) {
+    const Eigen::MatrixXd R = R_of(s_of(x));
+    for (int j = 0; j < model_.dof(); ++j) {
+      Eigen::VectorXd xp = x, xm = x;
+      xp(j) += h;
+      xm(j) -= h;
+      const Eigen::VectorXd column = (s_of(xp) - s_of(xm)) / (2 * h);
+      EXPECT_LT((column - R.col(j)).norm(), 1e-7 * (1.0 + R.col(j).norm())) << "column " << j;
+    }
+  }
+}
+
+TEST_P(RobotModelTest, NullSpaceBasisRateMatchesFiniteDifferences) {
+  const double h = 1e-6;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> v(-0.2, 0.2);
+  for (const auto& x : poses()) {
+    Eigen::VectorXd dx = test_pose(model_, v(rng), v(rng), v(rng));
+    const Eigen::VectorXd s = s_of(x);
+    const Eigen::MatrixXd R = R_of(s);
+    Eigen::MatrixXd dR(model_.coordinate_count(), model_.dof());
+    model_.null_space_basis_rate(s, R, dx, dR);
+    const Eigen::MatrixXd fd = (R_of(s_of(x + h * dx)) - R_of(s_of(x - h * dx))) / (2 * h);
+    EXPECT_LT((fd - dR).norm(), 1e-6 * (1.0 + dR.norm()));
+  }
+}
+
+TEST_P(RobotModelTest, ConstraintRateProductMatchesFiniteDifferences) {
+  const double h = 1e-6;
+  for (const auto& x : poses()) {
+    const Eigen::VectorXd dx = test_pose(model_, 0.1, -0.05, 0.3);
+    const Eigen::VectorXd s = s_of(x);
+    const Eigen::VectorXd ds = R_of(s) * dx;
+    const int c = 2 * model_.arm_count(), ns = model_.coordinate_count();
+    Eigen::MatrixXd Pp(c, ns), Pm(c, ns);
+    model_.constraint_jacobian(s + h * ds, Pp);
+    model_.constraint_jacobian(s - h * ds, Pm);
+    Eigen::VectorXd expected = (Pp - Pm) / (2 * h) * ds, got(c);
+    model_.constraint_rate_product(s, ds, got);
+    EXPECT_LT((expected - got).norm(), 1e-7 * (1.0 + got.norm()));
+  }
+}
+
+TEST_P(RobotModelTest, ForwardKinematicsInvertsInverseKinematics) {
+  for (const auto& x : poses()) {
+    const Eigen::VectorXd s = s_of(x);
+    Eigen::VectorXd estimate = x + test_pose(model_, 2e-3, -1e-3, 1e-2);  // the last estimate
+    const double residual =
+        model_.forward_kinematics(s.segment(model_.dof(), model_.arm_count()), estimate);
+    EXPECT_LT(residual, 1e-12);
+    EXPECT_LT((estimate - x).norm(), 1e-12);
+  }
+}
+
+TEST_P(RobotModelTest, HomeIsFarFromBothSingularities) {
+  SingularityMeasure m;
+  ASSERT_TRUE(model_.singularity_at(model_.description().home.head(model_.dof()), m));
+  EXPECT_GT(m.leg, 0.5);
+  EXPECT_GT(m.actuation, 0.1);
+}
+
+TEST_P(RobotModelTest, MassMatrixIsSymmetricPositiveDefinite) {
+  for (const auto& x : poses()) {
+    Eigen::MatrixXd M(model_.coordinate_count(), model_.coordinate_count());
+    model_.mass_matrix(s_of(x), M);
+    EXPECT_TRUE(M.isApprox(M.transpose()));
+    EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(M).info(), Eigen::Success);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(ShippedRobots, RobotModelTest,
+                         ::testing::ValuesIn(test::shipped_robot_names()));
+
+TEST(RobotModel, UnreachablePoseIsReported) {
+  const RobotModel model = load_shipped_robot("planar_4rrr");
+  Eigen::VectorXd q1(4), q2(4);
+  EXPECT_FALSE(model.inverse_kinematics(Eigen::Vector3d(0.5, 0.0, 0.0), q1, q2));
+}
+
+TEST(RobotModel, SingularityMeasureFallsAsALegStretches) {
+  const RobotModel model = load_shipped_robot("planar_4rrr");
+  SingularityMeasure near_home, far;
+  ASSERT_TRUE(model.singularity_at(Eigen::Vector3d(0.0, 0.0, 0.0), near_home));
+  ASSERT_TRUE(model.singularity_at(Eigen::Vector3d(0.05, 0.05, 0.0), far));
+  EXPECT_LT(far.leg, near_home.leg);
+}
+
+TEST(RobotConfig, NegativeLengthNamesFileAndKey) {
+  const std::string file = ::testing::TempDir() + "bad_robot.yaml";
+  {
+    std::ofstream out(file);
+    out << "name: bad\nplatform: {kind: rigid, mass: 1, inertia: 0.01}\n"
+           "arms:\n  - {base: [0,0], attachment: [0,0], l1: 0.2, l2: 0.2, elbow: 1, torque_limit: 1}\n"
+           "  - {base: [1,0], attachment: [0,0], l1: -0.3, l2: 0.2, elbow: 1, torque_limit: 1}\n"
+           "  - {base: [0,1], attachment: [0,0], l1: 0.2, l2: 0.2, elbow: 1, torque_limit: 1}\n";
+  }
+  try {
+    load_robot_description(file);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad_robot.yaml: arms[1].l1: must be > 0"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(RobotConfig, UnknownKeyIsAnError) {
+  const std::string file = ::testing::TempDir() + "typo_robot.yaml";
+  {
+    std::ofstream out(file);
+    out << "name: typo\nplatform: {kind: rigid, mass: 1, inertia: 0.01, masss: 2}\narms: []\n";
+  }
+  EXPECT_THROW(load_robot_description(file), ConfigError);
+}
+
+}  // namespace
+}  // namespace pgpc
