@@ -1,0 +1,75 @@
+#include "config/deploy_config.hpp"
+
+#include <filesystem>
+
+#include "config/config_node.hpp"
+
+namespace pgpc {
+
+const char* to_string(TimingMode mode) {
+  return mode == TimingMode::kLockstep ? "lockstep" : "realtime";
+}
+
+namespace {
+std::string existing_file(const ConfigNode& node, const std::string& key) {
+  const std::string path = resolve_path(node.file(), node.text(key));
+  if (!std::filesystem::is_regular_file(path)) node.fail(key, "no such file: " + path);
+  return path;
+}
+}  // namespace
+
+DeployConfig load_deploy_config(const std::string& file) {
+  const ConfigNode root = ConfigNode::load_file(file);
+  DeployConfig d;
+  d.source = file;
+  d.name = root.text("name");
+  d.Ts = root.positive("Ts");
+  if (d.Ts < 1e-4 || d.Ts > 1.0) root.fail("Ts", "must be in [1e-4, 1] s");
+  d.timing = root.choice("timing", {"lockstep", "realtime"}, "lockstep") == "lockstep"
+                 ? TimingMode::kLockstep
+                 : TimingMode::kRealtime;
+  d.command_timeout = root.positive("command_timeout", 5.0 * d.Ts);
+  if (d.command_timeout < d.Ts) root.fail("command_timeout", "must be at least one sample Ts");
+  d.robot = existing_file(root, "robot");
+
+  const ConfigNode dds = root.child("dds");
+  d.domain_id = dds.integer("domain_id");
+  if (d.domain_id < 0 || d.domain_id > 232) dds.fail("domain_id", "must be in [0, 232]");
+  d.qos_profiles = existing_file(dds, "qos_profiles");
+  d.transport = dds.choice("transport", {"shm", "udp"}, "shm");
+  dds.finish();
+
+  const ConfigNode processes = root.child("processes");
+  const auto config_of = [&](const std::string& name) {
+    const ConfigNode p = processes.child(name);
+    const std::string path = existing_file(p, "config");
+    return std::make_pair(p, path);
+  };
+  {
+    auto [p, path] = config_of("trajectory_planner");
+    d.trajectory = path;
+    p.finish();
+  }
+  {
+    auto [p, path] = config_of("gpc_controller");
+    d.controller = path;
+    p.finish();
+  }
+  {
+    auto [p, path] = config_of("drive_allocator");
+    d.allocator = path;
+    p.finish();
+  }
+  {
+    auto [p, path] = config_of("plant");
+    d.plant = path;
+    d.plant_component = p.choice("component", {"plant_simulator", "hardware_bridge"},
+                                 "plant_simulator");
+    p.finish();
+  }
+  processes.finish();
+  root.finish();
+  return d;
+}
+
+}  // namespace pgpc

@@ -1,0 +1,37 @@
+#pragma once
+// A deployment file (deploy/sim.yaml, deploy/hardware.yaml): which processes run, with which
+// config files, the timing mode, Ts, the DDS domain and QoS. Paths in it are relative to the
+// deployment file itself. The same file drives the offline loop, every component process and
+// the launcher, so a run is described in exactly one place.
+
+#include <string>
+
+namespace pgpc {
+
+enum class TimingMode { kLockstep, kRealtime };
+
+struct DeployConfig {
+  std::string name;
+  std::string source;
+  double Ts = 0.01;                 ///< sample period [s]
+  TimingMode timing = TimingMode::kLockstep;
+  double command_timeout = 0.05;    ///< realtime: no command for this long -> safe state [s]
+  std::string robot;                ///< robot description file
+  // DDS
+  int domain_id = 0;
+  std::string qos_profiles;         ///< Fast DDS XML profiles file
+  std::string transport = "shm";    ///< shm (shared memory + UDP loopback) or udp (UDP only)
+  // Processes and their configs.
+  std::string trajectory;           ///< trajectory_planner config
+  std::string controller;           ///< gpc_controller config
+  std::string allocator;            ///< drive_allocator config
+  std::string plant_component = "plant_simulator";  ///< plant_simulator or hardware_bridge
+  std::string plant;                ///< plant config
+};
+
+/// Strict; throws ConfigError naming the file, key and reason. Paths come back resolved.
+DeployConfig load_deploy_config(const std::string& file);
+
+const char* to_string(TimingMode mode);
+
+}  // namespace pgpc

@@ -1,0 +1,68 @@
+#include "control/controller_config.hpp"
+
+#include "config/config_node.hpp"
+
+namespace pgpc {
+
+const char* to_string(Design design) { return design == Design::kTwoStep ? "two_step" : "direct"; }
+const char* to_string(Solver solver) {
+  return solver == Solver::kClassical ? "classical" : "square_root";
+}
+
+ControllerConfig load_controller_config(const std::string& file, const RobotModel& model) {
+  const ConfigNode root = ConfigNode::load_file(file);
+  ControllerConfig c;
+  c.source = file;
+  c.name = root.text("name");
+  const int m = model.arm_count();
+
+  const ConfigNode g = root.child("gpc");
+  c.gpc.design = g.choice("design", {"two_step", "direct"}, "two_step") == "two_step"
+                     ? Design::kTwoStep
+                     : Design::kDirect;
+  c.gpc.law.solver = g.choice("solver", {"square_root", "classical"}, "square_root") == "classical"
+                         ? Solver::kClassical
+                         : Solver::kSquareRoot;
+  c.gpc.law.horizon = g.integer("horizon", 10);
+  if (c.gpc.law.horizon < 1 || c.gpc.law.horizon > 64) g.fail("horizon", "must be in [1, 64]");
+  c.gpc.law.lambda = g.non_negative("lambda", 1e-12);
+  c.gpc.law.smoothing = g.non_negative("smoothing", 0.0);
+  c.gpc.law.pinv_tolerance = g.positive("pinv_tolerance", c.gpc.law.pinv_tolerance);
+  c.gpc.fd_step = g.positive("linearization_step", c.gpc.fd_step);
+  c.gpc.estimate_tolerance = g.positive("estimate_tolerance", c.gpc.estimate_tolerance);
+  g.finish();
+
+  const ConfigNode a = root.child("allocation");
+  c.allocation.weighted = a.choice("method", {"min_norm", "weighted"}, "min_norm") == "weighted";
+  if (c.allocation.weighted) {
+    c.allocation.weights = a.vector("weights", m);
+    for (int i = 0; i < m; ++i) {
+      if (!(c.allocation.weights(i) > 0.0)) a.fail("weights", "every weight must be > 0");
+    }
+  } else if (a.has("weights")) {
+    a.fail("weights", "only used with method: weighted");
+  }
+  c.allocation.antibacklash = a.boolean("antibacklash", false);
+  c.allocation.prefer_previous = a.choice("preference", {"zero", "previous"}, "zero") == "previous";
+  if (c.allocation.antibacklash) {
+    c.allocation.signs = a.vector("signs", m);
+    for (int i = 0; i < m; ++i) {
+      if (c.allocation.signs(i) != 1.0 && c.allocation.signs(i) != -1.0) {
+        a.fail("signs", "each entry must be +1 or -1");
+      }
+    }
+    c.allocation.tau_min = a.positive("tau_min");
+    for (const auto& arm : model.description().arms) {
+      if (!(c.allocation.tau_min < arm.torque_limit)) {
+        a.fail("tau_min", "must be below every drive's torque_limit");
+      }
+    }
+  } else if (a.has("signs") || a.has("tau_min")) {
+    a.fail(a.has("signs") ? "signs" : "tau_min", "only used with antibacklash: true");
+  }
+  a.finish();
+  root.finish();
+  return c;
+}
+
+}  // namespace pgpc

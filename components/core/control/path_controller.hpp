@@ -1,0 +1,80 @@
+#pragma once
+// The GPC path controller of one sample: drive measurements and the preview window in, the
+// controller's input u(k) out (FM in the two-step design, drive torques in the direct one).
+//
+//   measurement (q1, q1') -> StateEstimator -> X^ = [x^, x^']
+//   X^, u(k-1) -> Linearizer -> (6) -> predict -> (7, 8) -> PredictiveLaw -> (11) or (13-16)
+//
+// Ports (the DDS process maps them to topics):
+//   in:  q1 [rad], q1' [rad/s] (m each), w = w(k+1..k+N) [m, rad] (N n)
+//   out: u(k) (n_u), pose and velocity estimates, sqrt(J), status
+// configure() allocates and throws; step() is noexcept and allocates nothing.
+
+#include <Eigen/Core>
+
+#include "control/linear_model.hpp"
+#include "control/predictive_law.hpp"
+#include "control/state_estimator.hpp"
+
+namespace pgpc {
+
+struct ControllerSettings {
+  Design design = Design::kTwoStep;
+  LawSettings law;
+  double fd_step = 1e-6;               ///< linearisation step
+  double estimate_tolerance = 1e-3;    ///< FK residual bound [m]
+};
+
+enum class ControllerStatus {
+  kOk,
+  kPseudoInverse,      ///< solved, with the pseudo-inverse (lambda = 0)
+  kEstimateFailed,     ///< the drive measurements did not give a pose
+  kLinearizeFailed,    ///< the estimate is unreachable or singular for the model
+  kSolverFailed,       ///< non-finite problem or factorisation failure
+  kBadInput,           ///< wrong size or non-finite measurement or window
+};
+
+const char* to_string(ControllerStatus status);
+inline bool usable(ControllerStatus s) {
+  return s == ControllerStatus::kOk || s == ControllerStatus::kPseudoInverse;
+}
+
+struct ControllerOutput {
+  InputVector u;           ///< u(k): FM [N, N, N m] (two-step) or drive torques [N m] (direct)
+  PoseVector pose;         ///< x^ [m, m, rad]
+  PoseVector velocity;     ///< x^' [m/s, m/s, rad/s]
+  double sqrt_J = 0.0;     ///< |c_z| of (16), or sqrt of (9) for the classical law
+  ControllerStatus status = ControllerStatus::kOk;
+};
+
+class PathController {
+ public:
+  void configure(const RobotModel& model, const ControllerSettings& settings, double Ts);
+  /// The pose the robot starts at (estimator seed) and u(k-1) = 0.
+  void reset(const Eigen::Ref<const Eigen::VectorXd>& x0);
+  ControllerStatus step(const Eigen::Ref<const Eigen::VectorXd>& q1,
+                        const Eigen::Ref<const Eigen::VectorXd>& dq1,
+                        const Eigen::Ref<const Eigen::VectorXd>& w, ControllerOutput& out) noexcept;
+
+  int input_size() const { return linearizer_.input_size(); }
+  int horizon() const { return settings_.law.horizon; }
+  const ControllerSettings& settings() const { return settings_; }
+  /// R^T T at the last estimate (what the allocator needs in the two-step design).
+  const ActuationMatrix& actuation() const { return linearizer_.terms().RtT; }
+  const DiscreteModel& discrete_model() const { return discrete_; }
+  const Prediction& prediction() const { return prediction_; }
+
+ private:
+  const RobotModel* model_ = nullptr;
+  ControllerSettings settings_;
+  StateEstimator estimator_;
+  Linearizer linearizer_;
+  DiscreteModel discrete_;
+  Prediction prediction_;
+  PredictiveLaw law_;
+  StateVector X_;
+  InputVector u_prev_;
+  Eigen::VectorXd u_all_;
+};
+
+}  // namespace pgpc
