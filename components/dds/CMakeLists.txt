@@ -10,6 +10,7 @@
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_program(FASTDDSGEN_EXECUTABLE fastddsgen REQUIRED)
+find_package(Threads REQUIRED)
 
 set(PGPC_IDL_DIR ${PROJECT_SOURCE_DIR}/idl)
 set(PGPC_IDL_GENERATED_DIR ${CMAKE_BINARY_DIR}/generated/idl)

@@ -1,0 +1,56 @@
+#pragma once
+// Private to pgpc_dds, used by the Writer<T> and Reader<T> templates: untyped endpoints that
+// hold the Fast DDS DataWriter/DataReader behind pimpl, so that the templates (and every
+// component that includes them) compile without Fast DDS headers.
+
+#include <chrono>
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "dds/detail/topic_descriptor.hpp"
+#include "dds/endpoint_status.hpp"
+
+namespace pgpc::dds {
+class Participant;
+}  // namespace pgpc::dds
+
+namespace pgpc::dds::detail {
+
+class WriterEndpoint {
+ public:
+  WriterEndpoint(Participant& participant, const TopicDescriptor& descriptor,
+                 const std::string& profile);
+  ~WriterEndpoint();
+  WriterEndpoint(const WriterEndpoint&) = delete;
+  WriterEndpoint& operator=(const WriterEndpoint&) = delete;
+
+  bool write(const void* sample) noexcept;
+  std::size_t matched() const noexcept;
+  bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const;
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class ReaderEndpoint {
+ public:
+  ReaderEndpoint(Participant& participant, const TopicDescriptor& descriptor,
+                 const std::string& profile);
+  ~ReaderEndpoint();
+  ReaderEndpoint(const ReaderEndpoint&) = delete;
+  ReaderEndpoint& operator=(const ReaderEndpoint&) = delete;
+
+  TakeResult take(void* sample) noexcept;
+  WaitResult wait(std::chrono::nanoseconds timeout) noexcept;
+  std::size_t matched() const noexcept;
+  bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pgpc::dds::detail

@@ -1,0 +1,40 @@
+#pragma once
+// Private to pgpc_dds: the Fast DDS entities behind a Participant.
+
+#include <map>
+#include <mutex>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+
+#include "dds/detail/topic_descriptor.hpp"
+#include "dds/participant.hpp"
+
+namespace pgpc::dds::detail {
+
+struct ParticipantImpl {
+  explicit ParticipantImpl(ParticipantOptions participant_options);
+  ~ParticipantImpl();
+  ParticipantImpl(const ParticipantImpl&) = delete;
+  ParticipantImpl& operator=(const ParticipantImpl&) = delete;
+
+  /// The topic of that descriptor, created (and its type registered) on first use.
+  eprosima::fastdds::dds::Topic& topic(const TopicDescriptor& descriptor);
+
+  /// Context for error messages: "domain 7, profiles deploy/qos/profiles.xml".
+  std::string where() const;
+
+  ParticipantOptions options;
+  eprosima::fastdds::dds::DomainParticipant* participant = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber = nullptr;
+
+ private:
+  std::mutex topics_mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+}  // namespace pgpc::dds::detail

@@ -1,0 +1,216 @@
+#include "dds/detail/endpoint.hpp"
+
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
+#include <fastdds/dds/core/condition/WaitSet.hpp>
+#include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
+#include <fastdds/dds/core/status/SubscriptionMatchedStatus.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/ReadCondition.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+#include "dds/detail/participant_impl.hpp"
+#include "dds/detail/stop_condition.hpp"
+#include "dds/shutdown.hpp"
+
+namespace pgpc::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+const char* to_string(TakeResult result) noexcept {
+  switch (result) {
+    case TakeResult::kSample:
+      return "sample";
+    case TakeResult::kNoData:
+      return "no data";
+    case TakeResult::kOutOfBounds:
+      return "out of bounds";
+    case TakeResult::kError:
+      return "error";
+  }
+  return "?";
+}
+
+const char* to_string(WaitResult result) noexcept {
+  switch (result) {
+    case WaitResult::kReady:
+      return "ready";
+    case WaitResult::kTimeout:
+      return "timeout";
+    case WaitResult::kStopped:
+      return "stopped";
+    case WaitResult::kError:
+      return "error";
+  }
+  return "?";
+}
+
+namespace detail {
+namespace {
+
+constexpr auto kMatchPoll = std::chrono::milliseconds(10);
+
+eprosima::fastrtps::Duration_t to_duration(std::chrono::nanoseconds t) noexcept {
+  if (t.count() <= 0) return eprosima::fastrtps::Duration_t(0, 0);
+  const auto seconds = std::chrono::duration_cast<std::chrono::seconds>(t);
+  const auto rest = t - seconds;
+  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(seconds.count()),
+                                        static_cast<std::uint32_t>(rest.count()));
+}
+
+// Polls `matched` until it reports `count` peers, the timeout passes or a stop is requested.
+// Matching happens once at start-up: a 10 ms poll costs nothing and needs no listener thread.
+template <typename Matched>
+bool poll_matched(const Matched& matched, std::size_t count, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    if (matched() >= count) return true;
+    if (stop_requested() || std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(kMatchPoll);
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+struct WriterEndpoint::Impl {
+  std::shared_ptr<ParticipantImpl> participant;
+  fdds::DataWriter* writer = nullptr;
+};
+
+WriterEndpoint::WriterEndpoint(Participant& participant, const TopicDescriptor& descriptor,
+                               const std::string& profile)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->participant = participant.impl();
+  ParticipantImpl& p = *impl_->participant;
+  fdds::Topic& topic = p.topic(descriptor);
+
+  fdds::DataWriterQos qos;
+  if (p.publisher->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("QoS profiles " + p.options.qos_file + ": no data_writer profile \"" +
+                             profile + "\" (topic " + descriptor.topic_name + ")");
+  }
+  if (p.options.transport == Transport::kUdp) qos.data_sharing().off();
+
+  impl_->writer = p.publisher->create_datawriter(&topic, qos);
+  if (impl_->writer == nullptr) {
+    throw std::runtime_error(std::string("cannot create the writer of ") + descriptor.topic_name +
+                             " with profile \"" + profile + "\" (" + p.where() +
+                             "); the Fast DDS log above says why");
+  }
+}
+
+WriterEndpoint::~WriterEndpoint() {
+  impl_->participant->publisher->delete_datawriter(impl_->writer);
+}
+
+bool WriterEndpoint::write(const void* sample) noexcept {
+  // DataWriter::write takes void* but only reads the sample.
+  return impl_->writer->write(const_cast<void*>(sample));
+}
+
+std::size_t WriterEndpoint::matched() const noexcept {
+  fdds::PublicationMatchedStatus status;
+  if (impl_->writer->get_publication_matched_status(status) != ReturnCode_t::RETCODE_OK) return 0;
+  return status.current_count > 0 ? static_cast<std::size_t>(status.current_count) : 0;
+}
+
+bool WriterEndpoint::wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const {
+  return poll_matched([this] { return matched(); }, count, timeout);
+}
+
+bool WriterEndpoint::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+  return impl_->writer->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode_t::RETCODE_OK;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct ReaderEndpoint::Impl {
+  std::shared_ptr<ParticipantImpl> participant;
+  fdds::DataReader* reader = nullptr;
+  fdds::ReadCondition* unread = nullptr;
+  fdds::WaitSet wait_set;
+  fdds::ConditionSeq active;  // capacity reserved: wait() must not allocate
+  fdds::SampleInfo info;
+};
+
+ReaderEndpoint::ReaderEndpoint(Participant& participant, const TopicDescriptor& descriptor,
+                               const std::string& profile)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->participant = participant.impl();
+  ParticipantImpl& p = *impl_->participant;
+  fdds::Topic& topic = p.topic(descriptor);
+
+  fdds::DataReaderQos qos;
+  if (p.subscriber->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("QoS profiles " + p.options.qos_file + ": no data_reader profile \"" +
+                             profile + "\" (topic " + descriptor.topic_name + ")");
+  }
+  if (p.options.transport == Transport::kUdp) qos.data_sharing().off();
+
+  impl_->reader = p.subscriber->create_datareader(&topic, qos);
+  if (impl_->reader == nullptr) {
+    throw std::runtime_error(std::string("cannot create the reader of ") + descriptor.topic_name +
+                             " with profile \"" + profile + "\" (" + p.where() +
+                             "); the Fast DDS log above says why");
+  }
+  impl_->unread = impl_->reader->create_readcondition(
+      fdds::NOT_READ_SAMPLE_STATE, fdds::ANY_VIEW_STATE, fdds::ANY_INSTANCE_STATE);
+  if (impl_->unread == nullptr) {
+    p.subscriber->delete_datareader(impl_->reader);
+    throw std::runtime_error(std::string("cannot create the read condition of ") +
+                             descriptor.topic_name);
+  }
+  impl_->wait_set.attach_condition(*impl_->unread);
+  impl_->wait_set.attach_condition(stop_condition());
+  impl_->active.reserve(4);
+}
+
+ReaderEndpoint::~ReaderEndpoint() {
+  impl_->wait_set.detach_condition(stop_condition());
+  impl_->wait_set.detach_condition(*impl_->unread);
+  impl_->reader->delete_readcondition(impl_->unread);
+  impl_->participant->subscriber->delete_datareader(impl_->reader);
+}
+
+TakeResult ReaderEndpoint::take(void* sample) noexcept {
+  for (;;) {
+    const ReturnCode_t rc = impl_->reader->take_next_sample(sample, &impl_->info);
+    if (rc == ReturnCode_t::RETCODE_NO_DATA) return TakeResult::kNoData;
+    if (rc != ReturnCode_t::RETCODE_OK) return TakeResult::kError;
+    // Instance state changes (a writer gone, a disposal) come without data: skip them.
+    if (impl_->info.valid_data) return TakeResult::kSample;
+  }
+}
+
+WaitResult ReaderEndpoint::wait(std::chrono::nanoseconds timeout) noexcept {
+  if (stop_requested()) return WaitResult::kStopped;
+  const ReturnCode_t rc = impl_->wait_set.wait(impl_->active, to_duration(timeout));
+  if (stop_requested()) return WaitResult::kStopped;
+  if (rc == ReturnCode_t::RETCODE_TIMEOUT) return WaitResult::kTimeout;
+  if (rc != ReturnCode_t::RETCODE_OK) return WaitResult::kError;
+  return impl_->unread->get_trigger_value() ? WaitResult::kReady : WaitResult::kTimeout;
+}
+
+std::size_t ReaderEndpoint::matched() const noexcept {
+  fdds::SubscriptionMatchedStatus status;
+  if (impl_->reader->get_subscription_matched_status(status) != ReturnCode_t::RETCODE_OK) {
+    return 0;
+  }
+  return status.current_count > 0 ? static_cast<std::size_t>(status.current_count) : 0;
+}
+
+bool ReaderEndpoint::wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const {
+  return poll_matched([this] { return matched(); }, count, timeout);
+}
+
+}  // namespace detail
+}  // namespace pgpc::dds

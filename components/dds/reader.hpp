@@ -1,0 +1,76 @@
+#pragma once
+// Typed DataReader of one of the five topics (topics.hpp), QoS from a named XML profile.
+//
+//   dds::Reader<DriveState> states(participant);        // profile pgpc_drive_state_reader
+//   DriveState state = dds::make_sample<DriveState>();  // configure time: capacity reserved
+//   while (!dds::stop_requested()) {
+//     if (states.wait(timeout) != dds::WaitResult::kReady) continue;   // or handle timeout
+//     while (states.take(state) == dds::TakeResult::kSample) { ... }
+//   }
+//
+// Waiting: a Fast DDS WaitSet with a ReadCondition (any unread sample) and the process-wide
+// stop GuardCondition (shutdown.hpp) attached; no listener callback runs in a Fast DDS
+// thread, and a signal or request_stop() wakes the wait at once. take() deserializes into the caller's
+// object (DataReader::take_next_sample); with capacity reserved by make_sample() neither
+// wait() nor take() allocates (tests/integration/dds_allocation_test.cpp).
+//
+// One thread per Reader: take() and wait() share the Reader's SampleInfo and WaitSet.
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "dds/detail/endpoint.hpp"
+#include "dds/endpoint_status.hpp"
+#include "dds/participant.hpp"
+#include "dds/topics.hpp"
+
+namespace pgpc::dds {
+
+template <typename T>
+class Reader {
+ public:
+  /// Throws std::runtime_error if the profile is not in the participant's XML file or the
+  /// DataReader cannot be created.
+  explicit Reader(Participant& participant,
+                  const std::string& profile = TopicTraits<T>::kReaderProfile)
+      : endpoint_(participant, TopicTraits<T>::descriptor(), profile) {}
+
+  /// Takes the oldest unread sample into `sample` (sequences resized within their reserved
+  /// capacity). kOutOfBounds: a sequence exceeded its IDL bound; `sample` then holds garbage
+  /// and must not be used.
+  TakeResult take(T& sample) noexcept {
+    const TakeResult result = endpoint_.take(&sample);
+    if (result == TakeResult::kSample && !TopicTraits<T>::within_bounds(sample)) {
+      out_of_bounds_.fetch_add(1, std::memory_order_relaxed);
+      return TakeResult::kOutOfBounds;
+    }
+    return result;
+  }
+
+  /// Blocks until an unread sample is there, the timeout passes or a stop is requested.
+  WaitResult wait(std::chrono::nanoseconds timeout) noexcept { return endpoint_.wait(timeout); }
+
+  /// Matched writers now.
+  std::size_t matched() const noexcept { return endpoint_.matched(); }
+
+  /// Waits until at least `count` writers are matched; false on timeout or stop request.
+  bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const {
+    return endpoint_.wait_for_matched(count, timeout);
+  }
+
+  /// Samples dropped by take() for exceeding a bound.
+  std::uint64_t out_of_bounds() const noexcept {
+    return out_of_bounds_.load(std::memory_order_relaxed);
+  }
+
+  static constexpr const char* topic_name() noexcept { return TopicTraits<T>::kTopic; }
+
+ private:
+  detail::ReaderEndpoint endpoint_;
+  std::atomic<std::uint64_t> out_of_bounds_{0};
+};
+
+}  // namespace pgpc::dds

@@ -1,0 +1,105 @@
+// The hot path of a consumer, wait() then take() into a sample preallocated by make_sample(),
+// allocates nothing once warm. The writer side is measured and reported, not asserted.
+//
+// MallocCounter counts the whole process, Fast DDS's own threads included, so each counted
+// window starts only after the writer saw the reader's acknowledgment: no traffic is then in
+// flight and the window covers the caller's work alone.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <iostream>
+#include <ostream>
+#include <string>
+
+#include "dds/participant.hpp"
+#include "dds/reader.hpp"
+#include "dds/topics.hpp"
+#include "dds/writer.hpp"
+#include "dds_test_support.hpp"
+#include "malloc_counter.hpp"
+
+namespace pgpc::dds {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct TransportCase {
+  std::uint32_t domain_id;
+  Transport transport;
+};
+
+// Names the case in ctest's test list instead of a hex dump.
+void PrintTo(const TransportCase& c, std::ostream* os) {
+  *os << to_string(c.transport) << " on domain " << c.domain_id;
+}
+
+class TakeAllocation : public ::testing::TestWithParam<TransportCase> {};
+
+TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWarmUp) {
+  if (!pgpc::test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable here";
+  Participant participant(
+      test_support::test_options(GetParam().domain_id, GetParam().transport, "allocation"));
+  Writer<DriveState> writer(participant);
+  Reader<DriveState> reader(participant);
+  ASSERT_TRUE(writer.wait_for_matched(1, test_support::kMatchTimeout));
+  ASSERT_TRUE(reader.wait_for_matched(1, test_support::kMatchTimeout));
+
+  DriveState sent = make_sample<DriveState>();
+  sent.q1().assign(bounds::kMaxArms, 0.1);
+  sent.dq1().assign(bounds::kMaxArms, -0.2);
+  sent.true_pose().assign(bounds::kMaxDof, 0.3);
+  DriveState received = make_sample<DriveState>();
+
+  constexpr std::uint64_t kWarmUp = 20;
+  constexpr std::uint64_t kMeasured = 200;
+  std::size_t wait_allocations = 0;
+  std::size_t take_allocations = 0;
+  std::size_t write_allocations = 0;
+  for (std::uint64_t k = 0; k < kWarmUp + kMeasured; ++k) {
+    const bool measured = k >= kWarmUp;
+    sent.sample(k);
+    sent.q1()[0] = static_cast<double>(k);
+    {
+      pgpc::test::MallocCounter counter;
+      ASSERT_TRUE(writer.write(sent));
+      if (measured) write_allocations += counter.count();
+    }
+    ASSERT_TRUE(writer.wait_for_acknowledgments(5000ms)) << "sample " << k;
+    WaitResult waited = WaitResult::kTimeout;
+    TakeResult taken = TakeResult::kNoData;
+    {
+      pgpc::test::MallocCounter counter;
+      waited = reader.wait(1s);
+      if (measured) wait_allocations += counter.count();
+    }
+    {
+      pgpc::test::MallocCounter counter;
+      taken = reader.take(received);
+      if (measured) take_allocations += counter.count();
+    }
+    ASSERT_EQ(waited, WaitResult::kReady) << "sample " << k;
+    ASSERT_EQ(taken, TakeResult::kSample) << "sample " << k;
+    ASSERT_EQ(received.sample(), k);
+    ASSERT_EQ(received.q1()[0], static_cast<double>(k));
+    ASSERT_EQ(received.q1().size(), bounds::kMaxArms);
+    ASSERT_EQ(received.true_pose().size(), bounds::kMaxDof);
+  }
+  EXPECT_EQ(take_allocations, 0u) << "over " << kMeasured << " takes";
+  EXPECT_EQ(wait_allocations, 0u) << "over " << kMeasured << " waits";
+  std::cout << "[ info     ] " << to_string(GetParam().transport) << ": write() allocated "
+            << write_allocations << " times over " << kMeasured << " samples\n";
+  RecordProperty("write_allocations", static_cast<int>(write_allocations));
+}
+
+INSTANTIATE_TEST_SUITE_P(Transports, TakeAllocation,
+                         ::testing::Values(TransportCase{107, Transport::kShm},
+                                           TransportCase{108, Transport::kUdp}),
+                         [](const ::testing::TestParamInfo<TransportCase>& param_info) {
+                           return std::string(to_string(param_info.param.transport));
+                         });
+
+}  // namespace
+}  // namespace pgpc::dds
