@@ -134,8 +134,8 @@ INSTANTIATE_TEST_SUITE_P(
                       DesignCase{"planar_4rrr", Design::kDirect},
                       DesignCase{"planar_3rrr", Design::kTwoStep},
                       DesignCase{"planar_point_3rr", Design::kDirect}),
-    [](const auto& info) {
-      return info.param.robot + (info.param.design == Design::kTwoStep ? "_two_step" : "_direct");
+    [](const auto& param_info) {
+      return param_info.param.robot + (param_info.param.design == Design::kTwoStep ? "_two_step" : "_direct");
     });
 
 TEST(MatrixExponential, MatchesTheRotationGenerator) {

@@ -8,9 +8,13 @@
 namespace pgpc {
 namespace {
 
-const std::vector<std::string> kArmKeys = {
-    "base", "attachment", "l1", "l2", "m1", "m2", "r1", "r2", "I1", "I2",
-    "elbow", "rotor_inertia", "gear_ratio", "torque_limit"};
+/// Function-local, so a robot loaded during another file's static initialisation works.
+const std::vector<std::string>& arm_keys() {
+  static const std::vector<std::string> keys = {
+      "base", "attachment", "l1", "l2", "m1", "m2", "r1", "r2", "I1", "I2",
+      "elbow", "rotor_inertia", "gear_ratio", "torque_limit"};
+  return keys;
+}
 
 /// An arm entry overlays `arm_defaults`, so shared values are written once.
 YAML::Node merged_arm(const YAML::Node& defaults, const YAML::Node& arm) {
@@ -86,7 +90,7 @@ RobotDescription load_robot_description(const std::string& file) {
     const ConfigNode def = root.child("arm_defaults");
     for (const auto& kv : def.raw()) {
       const std::string key = kv.first.as<std::string>();
-      if (std::find(kArmKeys.begin(), kArmKeys.end(), key) == kArmKeys.end()) {
+      if (std::find(arm_keys().begin(), arm_keys().end(), key) == arm_keys().end()) {
         def.fail(key, "unknown key");
       }
     }
