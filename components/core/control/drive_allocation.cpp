@@ -88,12 +88,8 @@ bool DriveAllocator::solve(const Eigen::Ref<const Eigen::VectorXd>& FM, const Dr
   const int k = m_ - n_;
   QpVector z0(k), z(k);
   const auto N = Q_.rightCols(k);
-  if (s_.prefer_previous) {
-    DriveVector v_pref = u_pref.cwiseProduct(sqrt_w_);
-    z0.noalias() = N.transpose() * v_pref;
-  } else {
-    z0.setZero();
-  }
+  const DriveVector v_pref = u_pref.cwiseProduct(sqrt_w_);
+  z0.noalias() = N.transpose() * v_pref;
   // Bounds lower <= (v_p + N z) / sqrt_w <= upper as rows of A z >= b.
   QpConstraintMatrix A(2 * m_, k);
   QpBounds b(2 * m_);
@@ -116,7 +112,7 @@ AllocationStatus DriveAllocator::allocate(const Eigen::Ref<const Eigen::MatrixXd
   out.torque.setZero(m_);
   out.fm_scale = 0.0;
   out.fm_residual = 0.0;
-  if (!RtT.allFinite() || !FM.allFinite() || (s_.prefer_previous && !u_pref.allFinite())) {
+  if (!RtT.allFinite() || !FM.allFinite() || u_pref.size() != m_ || !u_pref.allFinite()) {
     return out.status = AllocationStatus::kNonFinite;
   }
   if (!factorize(RtT)) return out.status = AllocationStatus::kSingular;

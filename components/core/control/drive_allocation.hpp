@@ -32,7 +32,7 @@ struct AllocationSettings {
   bool antibacklash = false;
   Eigen::VectorXd signs;             ///< +1 / -1 per drive (antibacklash only)
   double tau_min = 0.0;              ///< antibacklash margin [N m]
-  bool prefer_previous = false;      ///< u_pref = last torques (smooth preload) instead of 0
+  bool prefer_previous = false;      ///< two-step: u_pref = last torques (smooth preload), not 0
 };
 
 enum class AllocationStatus {
@@ -57,8 +57,9 @@ class DriveAllocator {
   /// Validates sizes, signs and margins against the robot; throws std::invalid_argument.
   void configure(const RobotModel& model, const AllocationSettings& settings);
 
-  /// u for FM given R^T T at the current pose. u_pref is used only when prefer_previous is
-  /// set (it is then typically the last result). No heap allocation.
+  /// u for FM given R^T T at the current pose, nearest u_pref (zero: the minimum-norm
+  /// solution; the last torques: a smooth preload; the controller's torques in the direct
+  /// design). No heap allocation.
   AllocationStatus allocate(const Eigen::Ref<const Eigen::MatrixXd>& RtT,
                             const Eigen::Ref<const Eigen::VectorXd>& FM,
                             const Eigen::Ref<const Eigen::VectorXd>& u_pref,

@@ -25,6 +25,7 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   resize_prediction(prediction_, settings.law.horizon, n, nu);
   X_.setZero(2 * n);
   u_prev_.setZero(nu);
+  u_before_.setZero(nu);
   u_all_.setZero(settings.law.horizon * nu);
 }
 
@@ -54,6 +55,7 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
     return out.status = ControllerStatus::kLinearizeFailed;
   }
   predict(discrete_, X_, settings_.law.horizon, n, prediction_);
+  u_before_ = u_prev_;
   const LawStatus law = law_.solve(prediction_, w, u_prev_, u_all_, out.sqrt_J);
   if (law == LawStatus::kFailed || !u_all_.allFinite()) {
     return out.status = ControllerStatus::kSolverFailed;

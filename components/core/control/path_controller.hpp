@@ -63,6 +63,8 @@ class PathController {
   const ActuationMatrix& actuation() const { return linearizer_.terms().RtT; }
   const DiscreteModel& discrete_model() const { return discrete_; }
   const Prediction& prediction() const { return prediction_; }
+  /// u(k-1) as the last step() used it (the smoothing term's d0), for re-solving its problem.
+  const InputVector& input_before_step() const { return u_before_; }
 
  private:
   const RobotModel* model_ = nullptr;
@@ -74,6 +76,7 @@ class PathController {
   PredictiveLaw law_;
   StateVector X_;
   InputVector u_prev_;
+  InputVector u_before_;
   Eigen::VectorXd u_all_;
 };
 

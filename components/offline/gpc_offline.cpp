@@ -1,0 +1,135 @@
+// gpc_offline: the closed loop in one process (planner, GPC controller, drive allocator,
+// plant), in lockstep, without DDS. The reference the distributed system must reproduce.
+//
+//   gpc_offline --deploy deploy/sim.yaml --out results/offline [--quiet]
+//
+// Writes OUT/log.csv (one row per sample), OUT/summary.json and OUT/timing.json.
+// Exit codes: 0 done, 1 the run had controller faults, 2 bad command line, 3 bad config.
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "offline_loop.hpp"
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: gpc_offline --deploy FILE --out DIR [--quiet] [--compare-laws]\n"
+    "  Runs planner, controller, allocator and plant in one process, in lockstep, no DDS.\n"
+    "  --deploy FILE  deployment file (e.g. deploy/sim.yaml): robot, trajectory, controller,\n"
+    "                 plant and Ts; its DDS settings are ignored here\n"
+    "  --out DIR      results folder: log.csv, summary.json, timing.json\n"
+    "  --quiet        no progress lines\n"
+    "  --compare-laws also solve every sample with both laws (classical (11), square root\n"
+    "                 (13-16)) and write law_comparison.json: |du|/|u|, cond, time per law\n";
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
+  return v[std::min(i, v.size() - 1)];
+}
+
+void write_timing(const std::string& path, const pgpc::LoopResult& r) {
+  std::ofstream out(path);
+  const auto line = [&](const char* name, const std::vector<double>& v, bool last) {
+    out << "  \"" << name << "\": {\"p50_us\": " << percentile(v, 0.5)
+        << ", \"p99_us\": " << percentile(v, 0.99)
+        << ", \"max_us\": " << percentile(v, 1.0) << "}" << (last ? "\n" : ",\n");
+  };
+  out << "{\n";
+  line("controller_step", r.controller_step_us, false);
+  line("allocator_step", r.allocator_step_us, false);
+  line("plant_step", r.plant_step_us, true);
+  out << "}\n";
+}
+
+void write_law_comparison(const std::string& path, const pgpc::LoopResult::LawComparison& c) {
+  std::ofstream out(path);
+  out << "{\n  \"samples\": " << c.relative_difference.size()
+      << ",\n  \"max_relative_difference\": " << percentile(c.relative_difference, 1.0)
+      << ",\n  \"median_relative_difference\": " << percentile(c.relative_difference, 0.5)
+      << ",\n  \"max_condition\": " << percentile(c.condition, 1.0)
+      << ",\n  \"median_condition\": " << percentile(c.condition, 0.5)
+      << ",\n  \"classical_p50_us\": " << percentile(c.classical_us, 0.5)
+      << ",\n  \"square_root_p50_us\": " << percentile(c.square_root_us, 0.5) << "\n}\n";
+  std::printf("  laws: max |u_classical - u_root|/|u_root| = %.3g (median %.3g), max cond(H) = %.3g;\n"
+              "        classical %.1f us, square root %.1f us per solve (p50)\n",
+              percentile(c.relative_difference, 1.0), percentile(c.relative_difference, 0.5),
+              percentile(c.condition, 1.0), percentile(c.classical_us, 0.5),
+              percentile(c.square_root_us, 0.5));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string deploy, out_dir;
+  bool quiet = false, compare = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a == "--deploy" && i + 1 < argc) {
+      deploy = argv[++i];
+    } else if (a == "--out" && i + 1 < argc) {
+      out_dir = argv[++i];
+    } else if (a == "--quiet") {
+      quiet = true;
+    } else if (a == "--compare-laws") {
+      compare = true;
+    } else {
+      std::fprintf(stderr, "[gpc_offline] unknown or incomplete argument '%s'\n%s", a.c_str(), kUsage);
+      return 2;
+    }
+  }
+  if (deploy.empty() || out_dir.empty()) {
+    std::fprintf(stderr, "[gpc_offline] --deploy and --out are required\n%s", kUsage);
+    return 2;
+  }
+  try {
+    const pgpc::LoopSetup setup = pgpc::load_loop_setup(deploy);
+    std::filesystem::create_directories(out_dir);
+    pgpc::OfflineLoop loop(setup, compare);
+    const pgpc::LoopResult r = loop.run([&](long long k, long long K, double err) {
+      if (!quiet) std::fprintf(stderr, "\r[gpc_offline] sample %lld of %lld, max error %.3g um   ", k, K, err * 1e6);
+    });
+    if (!quiet) std::fputc('\n', stderr);
+    r.log.write_csv(out_dir + "/log.csv");
+    pgpc::RunLog::write_summary_json(out_dir + "/summary.json", r.info, r.summary);
+    write_timing(out_dir + "/timing.json", r);
+    if (compare) write_law_comparison(out_dir + "/law_comparison.json", r.laws);
+    const auto& s = r.summary;
+    std::printf(
+        "gpc_offline: %s on %s, trajectory %s, plant %s\n"
+        "  design %s, solver %s, N = %d, lambda = %g, smoothing = %g, Ts = %g s, antibacklash %s\n"
+        "  samples                 %lld\n"
+        "  max tracking error      %.4g um   (rms %.4g um)\n"
+        "  max orientation error   %.4g mrad\n"
+        "  max estimate error      %.4g um\n"
+        "  max |torque|            %.4g N m\n"
+        "  max |torque increment|  %.4g N m\n"
+        "  torque sign changes     %lld\n"
+        "  controller faults       %lld, allocations not ok %lld\n"
+        "  controller step         p50 %.1f us, max %.1f us\n"
+        "  results in %s\n",
+        r.info.controller.c_str(), r.info.robot.c_str(), r.info.trajectory.c_str(),
+        r.info.plant.c_str(), r.info.design.c_str(), r.info.solver.c_str(), r.info.horizon,
+        r.info.lambda, r.info.smoothing, r.info.Ts, r.info.antibacklash ? "on" : "off", s.samples,
+        s.max_tracking_error_m * 1e6, s.rms_tracking_error_m * 1e6,
+        s.max_orientation_error_rad * 1e3, s.max_estimate_error_m * 1e6, s.max_abs_torque_Nm,
+        s.max_abs_torque_increment_Nm, s.torque_sign_changes, s.controller_faults,
+        s.allocation_not_ok, percentile(r.controller_step_us, 0.5),
+        percentile(r.controller_step_us, 1.0), out_dir.c_str());
+    return s.controller_faults > 0 ? 1 : 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "[gpc_offline] %s\n", e.what());
+    return 3;
+  }
+}

@@ -1,0 +1,28 @@
+#include "loop_setup.hpp"
+
+#include "config/config_node.hpp"
+#include "robot/robot_config.hpp"
+#include "trajectory/trajectory_config.hpp"
+
+namespace pgpc {
+
+LoopSetup load_loop_setup(const std::string& deploy_file) {
+  LoopSetup s;
+  s.deploy = load_deploy_config(deploy_file);
+  s.model = std::make_unique<RobotModel>(load_robot_description(s.deploy.robot));
+  const TrajectoryConfig tc = load_trajectory_config(s.deploy.trajectory, s.model->dof());
+  s.trajectory = std::make_unique<Trajectory>(Trajectory::plan(tc, *s.model, s.deploy.Ts));
+  s.controller = load_controller_config(s.deploy.controller, *s.model);
+  s.allocator = s.deploy.allocator == s.deploy.controller
+                    ? s.controller
+                    : load_controller_config(s.deploy.allocator, *s.model);
+  if (s.allocator.gpc.design != s.controller.gpc.design) {
+    throw ConfigError(s.deploy.source + ": processes: the allocator's config (" +
+                      s.deploy.allocator + ") and the controller's (" + s.deploy.controller +
+                      ") disagree on gpc.design");
+  }
+  s.plant = load_plant_config(s.deploy.plant);
+  return s;
+}
+
+}  // namespace pgpc

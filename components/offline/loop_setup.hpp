@@ -1,0 +1,30 @@
+#pragma once
+// Everything one run needs, loaded and validated from a deployment file before anything
+// moves: the robot, the planned (and checked) trajectory, the controller and allocator
+// tunings and the plant. The offline loop uses all of it; each DDS component its own part.
+
+#include <memory>
+#include <string>
+
+#include "config/deploy_config.hpp"
+#include "control/controller_config.hpp"
+#include "robot/robot_model.hpp"
+#include "sim/plant_config.hpp"
+#include "trajectory/trajectory.hpp"
+
+namespace pgpc {
+
+struct LoopSetup {
+  DeployConfig deploy;
+  std::unique_ptr<RobotModel> model;  ///< stable address: the components keep a pointer
+  std::unique_ptr<Trajectory> trajectory;
+  ControllerConfig controller;        ///< its gpc section drives the controller
+  ControllerConfig allocator;         ///< its allocation section drives the allocator
+  PlantConfig plant;
+};
+
+/// Throws ConfigError (or std::invalid_argument from a model invariant) with a message naming
+/// the file and the key; nothing is half-built on failure.
+LoopSetup load_loop_setup(const std::string& deploy_file);
+
+}  // namespace pgpc

@@ -1,0 +1,131 @@
+#include "offline_loop.hpp"
+
+#include <chrono>
+
+#include <Eigen/SVD>
+
+namespace pgpc {
+
+RunInfo run_info(const LoopSetup& s) {
+  RunInfo info;
+  info.robot = s.model->description().name;
+  info.trajectory = s.trajectory->name();
+  info.controller = s.controller.name;
+  info.plant = to_string(s.plant.profile);
+  info.solver = to_string(s.controller.gpc.law.solver);
+  info.design = to_string(s.controller.gpc.design);
+  info.timing = to_string(s.deploy.timing);
+  info.horizon = s.controller.gpc.law.horizon;
+  info.lambda = s.controller.gpc.law.lambda;
+  info.smoothing = s.controller.gpc.law.smoothing;
+  info.Ts = s.deploy.Ts;
+  info.antibacklash = s.allocator.allocation.antibacklash;
+  return info;
+}
+
+OfflineLoop::OfflineLoop(const LoopSetup& setup, bool compare_laws)
+    : setup_(setup), compare_laws_(compare_laws) {
+  const RobotModel& model = *setup.model;
+  const Eigen::VectorXd x0 = setup.trajectory->pose(0);
+  controller_.configure(model, setup.controller.gpc, setup.deploy.Ts);
+  controller_.reset(x0);
+  allocation_.configure(model, setup.allocator.allocation, setup.controller.gpc.design);
+  plant_.configure(model, setup.plant, setup.deploy.Ts, x0);
+  if (compare_laws_) law_check_.configure(setup.controller.gpc.law, model.dof(), controller_.input_size());
+}
+
+namespace {
+/// Both laws on the controller's problem of this sample; cond of the normal matrix.
+void compare_laws(PredictiveLaw& law, const PathController& c, const Eigen::VectorXd& w,
+                  LoopResult::LawComparison& out) {
+  using Clock = std::chrono::steady_clock;
+  const Prediction& p = c.prediction();
+  const Eigen::Index cols = p.G.cols();
+  Eigen::VectorXd uc(cols), us(cols);
+  double jc = 0, js = 0;
+  const auto t0 = Clock::now();
+  law.solve_classical(p, w, c.input_before_step(), uc, jc);
+  const auto t1 = Clock::now();
+  law.solve_square_root(p, w, c.input_before_step(), us, js);
+  const auto t2 = Clock::now();
+  out.classical_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+  out.square_root_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
+  out.relative_difference.push_back((uc - us).norm() / std::max(us.norm(), 1e-300));
+  const LawSettings& s = law.settings();
+  Eigen::MatrixXd H = p.G.transpose() * p.G;
+  H.diagonal().array() += s.lambda;
+  if (s.smoothing > 0.0) {
+    const Eigen::Index nu = cols / s.horizon;
+    Eigen::MatrixXd D = Eigen::MatrixXd::Identity(cols, cols);
+    for (Eigen::Index i = nu; i < cols; ++i) D(i, i - nu) = -1.0;
+    H += s.smoothing * D.transpose() * D;
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(H);
+  const auto& sv = svd.singularValues();
+  out.condition.push_back(sv(0) / sv(sv.size() - 1));
+}
+}  // namespace
+
+LoopResult OfflineLoop::run(const std::function<void(long long, long long, double)>& progress) {
+  using Clock = std::chrono::steady_clock;
+  const RobotModel& model = *setup_.model;
+  const Trajectory& traj = *setup_.trajectory;
+  const int n = model.dof(), m = model.arm_count(), N = controller_.horizon();
+  const long long K = traj.sample_count();
+  LoopResult result;
+  result.info = run_info(setup_);
+  result.log.reserve(static_cast<std::size_t>(K));
+  result.controller_step_us.reserve(static_cast<std::size_t>(K));
+  result.allocator_step_us.reserve(static_cast<std::size_t>(K));
+  result.plant_step_us.reserve(static_cast<std::size_t>(K));
+
+  Eigen::VectorXd q1(m), dq1(m), w(N * n), zero_torque = Eigen::VectorXd::Zero(m);
+  ControllerOutput out;
+  StageResult stage;
+  double max_error = 0.0;
+  const auto us = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::micro>(b - a).count();
+  };
+  for (long long k = 0; k < K; ++k) {
+    const int ki = static_cast<int>(k);
+    plant_.measure(q1, dq1);
+    traj.preview_window(ki, N, w);
+    const auto t0 = Clock::now();
+    const ControllerStatus cs = controller_.step(q1, dq1, w, out);
+    const auto t1 = Clock::now();
+    if (compare_laws_ && usable(cs)) compare_laws(law_check_, controller_, w, result.laws);
+    LogRow row;
+    row.k = k;
+    row.t = static_cast<double>(k) * setup_.deploy.Ts;
+    row.reference = traj.pose(ki);
+    row.true_pose = plant_.true_pose();
+    row.estimate = out.pose;
+    row.sqrt_J = out.sqrt_J;
+    row.controller_status = to_string(cs);
+    const auto t2 = Clock::now();
+    if (usable(cs)) {
+      allocation_.step(out.pose, out.u, stage);
+      row.allocation_status = to_string(stage.allocation.status);
+      row.FM = stage.FM;
+      row.torque = stage.allocation.torque;
+    } else {
+      // No usable control: the safe command is zero torque.
+      row.allocation_status = "skipped";
+      row.FM = Eigen::VectorXd::Zero(n);
+      row.torque = zero_torque;
+    }
+    const auto t3 = Clock::now();
+    plant_.step(row.torque);
+    const auto t4 = Clock::now();
+    result.controller_step_us.push_back(us(t0, t1));
+    result.allocator_step_us.push_back(us(t2, t3));
+    result.plant_step_us.push_back(us(t3, t4));
+    max_error = std::max(max_error, (row.true_pose.head<2>() - row.reference.head<2>()).norm());
+    result.log.add(std::move(row));
+    if (progress && (k % 100 == 0 || k + 1 == K)) progress(k + 1, K, max_error);
+  }
+  result.summary = result.log.summarize();
+  return result;
+}
+
+}  // namespace pgpc

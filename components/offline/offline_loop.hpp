@@ -1,0 +1,51 @@
+#pragma once
+// The whole closed loop in one process, in lockstep, with no DDS: planner, controller,
+// allocator and plant called in turn, sample by sample. It is the reference the distributed
+// system must reproduce, so every stage here is the same core object the DDS process runs.
+
+#include <functional>
+#include <vector>
+
+#include "control/allocation_stage.hpp"
+#include "control/path_controller.hpp"
+#include "loop_setup.hpp"
+#include "run_log.hpp"
+#include "sim/plant_simulator.hpp"
+
+namespace pgpc {
+
+struct LoopResult {
+  RunLog log;
+  RunInfo info;
+  RunSummary summary;
+  std::vector<double> controller_step_us;  ///< wall-clock cost of each controller step
+  std::vector<double> allocator_step_us;
+  std::vector<double> plant_step_us;
+  /// With compare_laws: per sample, both laws on the controller's own problem.
+  struct LawComparison {
+    std::vector<double> relative_difference;  ///< |u_classical - u_root| / |u_root|
+    std::vector<double> condition;            ///< cond(G^T G + lambda I + mu D^T D)
+    std::vector<double> classical_us;
+    std::vector<double> square_root_us;
+  } laws;
+};
+
+RunInfo run_info(const LoopSetup& setup);
+
+class OfflineLoop {
+ public:
+  /// compare_laws: also solve every sample's problem with both laws (diagnostic; slow).
+  explicit OfflineLoop(const LoopSetup& setup, bool compare_laws = false);
+  /// progress(k, K, max error so far) every 100 samples, if given.
+  LoopResult run(const std::function<void(long long, long long, double)>& progress = {});
+
+ private:
+  const LoopSetup& setup_;
+  PathController controller_;
+  AllocationStage allocation_;
+  PlantSimulator plant_;
+  bool compare_laws_ = false;
+  PredictiveLaw law_check_;
+};
+
+}  // namespace pgpc

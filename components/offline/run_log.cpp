@@ -1,0 +1,213 @@
+#include "run_log.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace pgpc {
+
+namespace {
+double planar_error(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  return (a.head<2>() - b.head<2>()).norm();
+}
+int sign(double v) { return (v > 0.0) - (v < 0.0); }
+}  // namespace
+
+RunSummary RunLog::summarize() const {
+  RunSummary s;
+  s.samples = static_cast<long long>(rows_.size());
+  if (rows_.empty()) return s;
+  const Eigen::Index m = rows_.front().torque.size();
+  s.sign_changes_per_drive.assign(static_cast<std::size_t>(m), 0);
+  s.max_abs_torque_per_drive.assign(static_cast<std::size_t>(m), 0.0);
+  double sum_sq = 0.0;
+  long long tracked = 0;
+  for (std::size_t r = 0; r < rows_.size(); ++r) {
+    const LogRow& row = rows_[r];
+    if (row.true_pose.size() >= 2) {
+      const double e = planar_error(row.true_pose, row.reference);
+      s.max_tracking_error_m = std::max(s.max_tracking_error_m, e);
+      sum_sq += e * e;
+      ++tracked;
+      if (row.true_pose.size() == 3) {
+        s.max_orientation_error_rad =
+            std::max(s.max_orientation_error_rad, std::abs(row.true_pose(2) - row.reference(2)));
+      }
+      s.max_estimate_error_m = std::max(s.max_estimate_error_m, planar_error(row.estimate, row.true_pose));
+    }
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const auto iu = static_cast<std::size_t>(i);
+      const double u = row.torque(i);
+      s.max_abs_torque_per_drive[iu] = std::max(s.max_abs_torque_per_drive[iu], std::abs(u));
+      if (r > 0) {
+        const double prev = rows_[r - 1].torque(i);
+        s.max_abs_torque_increment_Nm = std::max(s.max_abs_torque_increment_Nm, std::abs(u - prev));
+        if (sign(u) != 0 && sign(prev) != 0 && sign(u) != sign(prev)) {
+          ++s.sign_changes_per_drive[iu];
+          ++s.torque_sign_changes;
+        }
+      }
+    }
+    s.max_abs_torque_Nm = std::max(s.max_abs_torque_Nm, row.torque.cwiseAbs().maxCoeff());
+    if (std::isfinite(row.sqrt_J)) s.max_sqrt_J = std::max(s.max_sqrt_J, row.sqrt_J);
+    if (row.controller_status != "ok" && row.controller_status != "pseudo_inverse") ++s.controller_faults;
+    if (row.allocation_status != "ok") ++s.allocation_not_ok;
+  }
+  s.rms_tracking_error_m = tracked > 0 ? std::sqrt(sum_sq / static_cast<double>(tracked)) : 0.0;
+  return s;
+}
+
+namespace {
+void header(std::ostream& out, const char* name, Eigen::Index count) {
+  for (Eigen::Index i = 0; i < count; ++i) out << ',' << name << i;
+}
+void values(std::ostream& out, const Eigen::VectorXd& v, Eigen::Index count) {
+  char buf[32];
+  for (Eigen::Index i = 0; i < count; ++i) {
+    if (i < v.size()) {
+      std::snprintf(buf, sizeof buf, "%.17g", v(i));
+      out << ',' << buf;
+    } else {
+      out << ',';
+    }
+  }
+}
+}  // namespace
+
+void RunLog::write_csv(const std::string& path) const {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write");
+  const Eigen::Index n = rows_.empty() ? 0 : rows_.front().reference.size();
+  const Eigen::Index m = rows_.empty() ? 0 : rows_.front().torque.size();
+  out << "k,t";
+  header(out, "ref_", n);
+  header(out, "true_", n);
+  header(out, "est_", n);
+  header(out, "fm_", n);
+  header(out, "tau_", m);
+  out << ",sqrt_j,controller_status,allocation_status\n";
+  char buf[32];
+  for (const LogRow& r : rows_) {
+    std::snprintf(buf, sizeof buf, "%.17g", r.t);
+    out << r.k << ',' << buf;
+    values(out, r.reference, n);
+    values(out, r.true_pose, n);
+    values(out, r.estimate, n);
+    values(out, r.FM, n);
+    values(out, r.torque, m);
+    std::snprintf(buf, sizeof buf, "%.17g", r.sqrt_J);
+    out << ',' << buf << ',' << r.controller_status << ',' << r.allocation_status << '\n';
+  }
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+namespace {
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+template <typename T>
+std::string json_array(const std::vector<T>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    out += (i ? ", " : "") + json_number(static_cast<double>(v[i]));
+  }
+  return out + "]";
+}
+}  // namespace
+
+void RunLog::write_summary_json(const std::string& path, const RunInfo& info, const RunSummary& s) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write");
+  out << "{\n"
+      << "  \"robot\": " << json_string(info.robot) << ",\n"
+      << "  \"trajectory\": " << json_string(info.trajectory) << ",\n"
+      << "  \"controller\": " << json_string(info.controller) << ",\n"
+      << "  \"plant\": " << json_string(info.plant) << ",\n"
+      << "  \"solver\": " << json_string(info.solver) << ",\n"
+      << "  \"design\": " << json_string(info.design) << ",\n"
+      << "  \"timing\": " << json_string(info.timing) << ",\n"
+      << "  \"horizon\": " << info.horizon << ",\n"
+      << "  \"lambda\": " << json_number(info.lambda) << ",\n"
+      << "  \"smoothing\": " << json_number(info.smoothing) << ",\n"
+      << "  \"Ts\": " << json_number(info.Ts) << ",\n"
+      << "  \"antibacklash\": " << (info.antibacklash ? "true" : "false") << ",\n"
+      << "  \"samples\": " << s.samples << ",\n"
+      << "  \"max_tracking_error_m\": " << json_number(s.max_tracking_error_m) << ",\n"
+      << "  \"rms_tracking_error_m\": " << json_number(s.rms_tracking_error_m) << ",\n"
+      << "  \"max_orientation_error_rad\": " << json_number(s.max_orientation_error_rad) << ",\n"
+      << "  \"max_estimate_error_m\": " << json_number(s.max_estimate_error_m) << ",\n"
+      << "  \"max_abs_torque_Nm\": " << json_number(s.max_abs_torque_Nm) << ",\n"
+      << "  \"max_abs_torque_per_drive_Nm\": " << json_array(s.max_abs_torque_per_drive) << ",\n"
+      << "  \"max_abs_torque_increment_Nm\": " << json_number(s.max_abs_torque_increment_Nm) << ",\n"
+      << "  \"torque_sign_changes\": " << s.torque_sign_changes << ",\n"
+      << "  \"torque_sign_changes_per_drive\": " << json_array(s.sign_changes_per_drive) << ",\n"
+      << "  \"max_sqrt_J\": " << json_number(s.max_sqrt_J) << ",\n"
+      << "  \"controller_faults\": " << s.controller_faults << ",\n"
+      << "  \"allocation_not_ok\": " << s.allocation_not_ok << "\n"
+      << "}\n";
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+std::vector<LogRow> read_log_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read");
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  {
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) names.push_back(cell);
+  }
+  const auto count = [&](const std::string& prefix) {
+    Eigen::Index c = 0;
+    for (const auto& nm : names) c += nm.rfind(prefix, 0) == 0 ? 1 : 0;
+    return c;
+  };
+  const Eigen::Index n = count("ref_"), m = count("tau_");
+  std::vector<LogRow> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (cells.size() + 1 < names.size()) throw std::runtime_error(path + ": short row: " + line);
+    cells.resize(names.size());
+    LogRow r;
+    std::size_t c = 0;
+    r.k = std::stoll(cells[c++]);
+    r.t = std::stod(cells[c++]);
+    const auto vec = [&](Eigen::Index size) {
+      Eigen::VectorXd v(size);
+      for (Eigen::Index i = 0; i < size; ++i, ++c) {
+        v(i) = cells[c].empty() ? std::nan("") : std::stod(cells[c]);
+      }
+      return v;
+    };
+    r.reference = vec(n);
+    r.true_pose = vec(n);
+    r.estimate = vec(n);
+    r.FM = vec(n);
+    r.torque = vec(m);
+    r.sqrt_J = std::stod(cells[c++]);
+    r.controller_status = cells[c++];
+    r.allocation_status = cells[c++];
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+}  // namespace pgpc

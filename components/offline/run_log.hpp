@@ -1,0 +1,75 @@
+#pragma once
+// One row per sample of a closed-loop run, the CSV it is written as, and the summary.
+// The offline loop and the DDS collector write the same files, so runs compare line by line.
+// Rows are kept in memory (reserved up front) and written at the end: no I/O in the loop.
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace pgpc {
+
+struct LogRow {
+  long long k = 0;
+  double t = 0.0;
+  Eigen::VectorXd reference;   ///< w(k) [m, rad]
+  Eigen::VectorXd true_pose;   ///< evaluation only (empty from hardware)
+  Eigen::VectorXd estimate;    ///< x^ from the drive angles
+  Eigen::VectorXd FM;          ///< generalized forces realised [N, N, N m]
+  Eigen::VectorXd torque;      ///< drive torques commanded [N m]
+  double sqrt_J = 0.0;
+  std::string controller_status;
+  std::string allocation_status;
+};
+
+struct RunInfo {
+  std::string robot;
+  std::string trajectory;
+  std::string controller;
+  std::string plant;
+  std::string solver;
+  std::string design;
+  std::string timing;
+  int horizon = 0;
+  double lambda = 0.0;
+  double smoothing = 0.0;
+  double Ts = 0.0;
+  bool antibacklash = false;
+};
+
+struct RunSummary {
+  long long samples = 0;
+  double max_tracking_error_m = 0.0;   ///< max |p_true - p_ref| over the run (x, y)
+  double rms_tracking_error_m = 0.0;
+  double max_orientation_error_rad = 0.0;
+  double max_estimate_error_m = 0.0;   ///< max |p_est - p_true|
+  double max_abs_torque_Nm = 0.0;
+  double max_abs_torque_increment_Nm = 0.0;
+  long long torque_sign_changes = 0;
+  std::vector<long long> sign_changes_per_drive;
+  std::vector<double> max_abs_torque_per_drive;
+  double max_sqrt_J = 0.0;
+  long long controller_faults = 0;     ///< samples whose controller status was not usable
+  long long allocation_not_ok = 0;     ///< samples whose allocation status was not ok
+};
+
+class RunLog {
+ public:
+  void reserve(std::size_t rows) { rows_.reserve(rows); }
+  void add(LogRow row) { rows_.push_back(std::move(row)); }
+  const std::vector<LogRow>& rows() const { return rows_; }
+
+  RunSummary summarize() const;
+  /// Writes DIR/log.csv (%.17g, so a run can be compared to the last bit).
+  void write_csv(const std::string& path) const;
+  static void write_summary_json(const std::string& path, const RunInfo& info, const RunSummary& s);
+
+ private:
+  std::vector<LogRow> rows_;
+};
+
+/// Reads a log.csv back (the integration tests compare two runs).
+std::vector<LogRow> read_log_csv(const std::string& path);
+
+}  // namespace pgpc

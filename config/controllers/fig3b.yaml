@@ -1,0 +1,14 @@
+# The paper's Fig. 3b: as Fig. 3a, with the antibacklash condition: every drive keeps the sign
+# of its torque, with a margin, by a preload in the null space of R^T T.
+name: fig3b
+gpc:
+  design: two_step
+  solver: square_root
+  horizon: 10
+  lambda: 1.0e-12
+  smoothing: 0.0
+allocation:
+  method: min_norm
+  antibacklash: true
+  signs: [1, -1, 1, -1]  # per drive: the sign each torque keeps
+  tau_min: 0.05          # margin [N m]: |u_i| >= tau_min with the configured sign

@@ -1,0 +1,92 @@
+// Per-sample costs of the real-time steps (Google Benchmark). Numbers go to the README with the
+// machine named; nothing here is asserted.
+
+#include <benchmark/benchmark.h>
+
+#include "control/allocation_stage.hpp"
+#include "control/controller_config.hpp"
+#include "control/path_controller.hpp"
+#include "robot/robot_config.hpp"
+#include "sim/plant_config.hpp"
+#include "sim/plant_simulator.hpp"
+
+namespace {
+
+using namespace pgpc;
+
+const RobotModel& robot() {
+  static const RobotModel model(
+      load_robot_description(std::string(PGPC_SOURCE_DIR) + "/config/robots/planar_4rrr.yaml"));
+  return model;
+}
+
+/// Drive angles of a pose just off home, as the encoders would give them.
+Eigen::VectorXd measured_q1() {
+  Eigen::VectorXd s(robot().coordinate_count());
+  robot().physical_coordinates(Eigen::Vector3d(2e-3, -1e-3, 0.01), s);
+  return s.segment(3, 4);
+}
+
+void ControllerStep(benchmark::State& state) {
+  ControllerSettings cs;
+  cs.law.solver = state.range(0) == 0 ? Solver::kClassical : Solver::kSquareRoot;
+  cs.design = state.range(1) == 0 ? Design::kTwoStep : Design::kDirect;
+  cs.law.horizon = static_cast<int>(state.range(2));
+  PathController c;
+  c.configure(robot(), cs, 0.01);
+  c.reset(Eigen::Vector3d::Zero());
+  const Eigen::VectorXd q1 = measured_q1(), dq1 = Eigen::VectorXd::Constant(4, 0.01);
+  const Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
+  ControllerOutput out;
+  for (auto _ : state) {
+    c.step(q1, dq1, w, out);
+    benchmark::DoNotOptimize(out.u.data());
+  }
+  state.SetLabel(std::string(to_string(cs.law.solver)) + (cs.design == Design::kTwoStep ? " two_step" : " direct"));
+}
+BENCHMARK(ControllerStep)
+    ->ArgNames({"root", "direct", "N"})
+    ->ArgsProduct({{0, 1}, {0, 1}, {10}})
+    ->Args({1, 0, 5})
+    ->Args({1, 0, 20})
+    ->Args({1, 0, 40})
+    ->Args({0, 0, 40})
+    ->Unit(benchmark::kMicrosecond);
+
+void AllocationStep(benchmark::State& state) {
+  AllocationSettings s;
+  s.antibacklash = state.range(0) != 0;
+  s.signs = Eigen::Vector4d(1, -1, 1, -1);
+  s.tau_min = 0.05;
+  AllocationStage stage;
+  stage.configure(robot(), s, Design::kTwoStep);
+  const Eigen::Vector3d pose(2e-3, -1e-3, 0.01), FM(0.2, -0.1, 0.01);
+  StageResult out;
+  for (auto _ : state) {
+    stage.step(pose, FM, out);
+    benchmark::DoNotOptimize(out.allocation.torque.data());
+  }
+  state.SetLabel(s.antibacklash ? "antibacklash" : "min_norm");
+}
+BENCHMARK(AllocationStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+void PlantStep(benchmark::State& state) {
+  const std::string profile = state.range(0) == 0 ? "ideal" : "with_drives";
+  const PlantConfig pc =
+      load_plant_config(std::string(PGPC_SOURCE_DIR) + "/config/plants/" + profile + ".yaml");
+  PlantSimulator plant;
+  plant.configure(robot(), pc, 0.01, Eigen::Vector3d::Zero());
+  const Eigen::Vector4d torque(0.01, -0.01, 0.01, -0.01);
+  Eigen::VectorXd q1(4), dq1(4);
+  for (auto _ : state) {
+    plant.step(torque);
+    plant.measure(q1, dq1);
+    benchmark::DoNotOptimize(q1.data());
+  }
+  state.SetLabel(profile + ", " + std::to_string(pc.substeps) + " sub-steps per Ts");
+}
+BENCHMARK(PlantStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

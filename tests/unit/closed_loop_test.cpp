@@ -1,0 +1,142 @@
+// The single-process closed loop (planner, GPC, allocator, DAE plant) on the shipped configs.
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "offline_loop.hpp"
+#include "test_robots.hpp"
+
+namespace pgpc {
+namespace {
+
+using test::source_path;
+
+/// A deployment file in the test's temp folder with absolute paths, overriding what is given.
+std::string write_deploy(const std::string& name, std::map<std::string, std::string> o) {
+  const std::map<std::string, std::string> defaults = {
+      {"robot", "planar_4rrr"}, {"trajectory", "default"}, {"controller", "fig3a"},
+      {"plant", "ideal"}, {"timing", "lockstep"}};
+  for (const auto& [k, v] : defaults) o.emplace(k, v);
+  const std::string file = ::testing::TempDir() + name + ".yaml";
+  std::ofstream out(file);
+  out << "name: " << name << "\nTs: 0.01\ntiming: " << o["timing"] << "\n"
+      << "robot: " << source_path("config/robots/" + o["robot"] + ".yaml") << "\n"
+      << "dds: {domain_id: 0, qos_profiles: " << source_path("deploy/qos/profiles.xml") << "}\n"
+      << "processes:\n"
+      << "  trajectory_planner: {config: " << source_path("config/trajectories/" + o["trajectory"] + ".yaml") << "}\n"
+      << "  gpc_controller: {config: " << source_path("config/controllers/" + o["controller"] + ".yaml") << "}\n"
+      << "  drive_allocator: {config: " << source_path("config/controllers/" + o["controller"] + ".yaml") << "}\n"
+      << "  plant: {component: plant_simulator, config: " << source_path("config/plants/" + o["plant"] + ".yaml") << "}\n";
+  return file;
+}
+
+LoopResult run(const std::string& deploy_file) {
+  const LoopSetup setup = load_loop_setup(deploy_file);
+  OfflineLoop loop(setup);
+  return loop.run();
+}
+
+TEST(ClosedLoop, Fig3aTracksTheDefaultTrajectoryWithinTenMicrometres) {
+  const LoopResult r = run(write_deploy("fig3a", {}));
+  EXPECT_GT(r.summary.samples, 300);
+  EXPECT_LE(r.summary.max_tracking_error_m, 10e-6);  // the paper reports 1 um
+  EXPECT_EQ(r.summary.controller_faults, 0);
+  EXPECT_EQ(r.summary.allocation_not_ok, 0);
+  EXPECT_LT(r.summary.max_estimate_error_m, 1e-9);  // ideal plant: FK recovers the pose
+  RecordProperty("max_tracking_error_um", std::to_string(r.summary.max_tracking_error_m * 1e6));
+}
+
+TEST(ClosedLoop, SmoothingGivesALargerErrorAndASmallerTorqueIncrement) {
+  const LoopResult a = run(write_deploy("fig3a_ref", {}));
+  const LoopResult b = run(write_deploy("fig4", {{"controller", "fig4"}}));
+  EXPECT_GT(b.summary.max_tracking_error_m, a.summary.max_tracking_error_m);
+  EXPECT_LT(b.summary.max_abs_torque_increment_Nm, a.summary.max_abs_torque_increment_Nm);
+  RecordProperty("fig4_max_error_um", std::to_string(b.summary.max_tracking_error_m * 1e6));
+}
+
+TEST(ClosedLoop, AntibacklashKeepsEveryDriveSignAlongTheWholeTrajectory) {
+  const LoopResult r = run(write_deploy("fig3b", {{"controller", "fig3b"}}));
+  const LoopSetup setup = load_loop_setup(write_deploy("fig3b_cfg", {{"controller", "fig3b"}}));
+  const auto& s = setup.allocator.allocation;
+  EXPECT_EQ(r.summary.torque_sign_changes, 0);
+  EXPECT_EQ(r.summary.allocation_not_ok, 0);
+  for (const LogRow& row : r.log.rows()) {
+    for (Eigen::Index i = 0; i < row.torque.size(); ++i) {
+      ASSERT_GE(s.signs(i) * row.torque(i), s.tau_min - 1e-12) << "k " << row.k << " drive " << i;
+    }
+  }
+  EXPECT_LE(r.summary.max_tracking_error_m, 10e-6);
+}
+
+TEST(ClosedLoop, AllocatedTorquesReproduceTheGeneralizedForce) {
+  const LoopSetup setup = load_loop_setup(write_deploy("fm_check", {{"controller", "fig3b"}}));
+  OfflineLoop loop(setup);
+  const LoopResult r = loop.run();
+  const RobotModel& model = *setup.model;
+  Eigen::VectorXd s(model.coordinate_count());
+  Eigen::MatrixXd R(model.coordinate_count(), model.dof());
+  for (const LogRow& row : r.log.rows()) {
+    ASSERT_TRUE(model.physical_coordinates(row.estimate, s));
+    ASSERT_TRUE(model.null_space_basis(s, R));
+    const Eigen::MatrixXd RtT = R.middleRows(model.dof(), model.arm_count()).transpose();
+    ASSERT_LT((RtT * row.torque - row.FM).norm(), 1e-10) << "k " << row.k;
+  }
+}
+
+TEST(ClosedLoop, TheDirectDesignTracksToo) {
+  const LoopResult r = run(write_deploy("direct", {{"controller", "direct"}}));
+  EXPECT_LE(r.summary.max_tracking_error_m, 10e-6);
+  EXPECT_EQ(r.summary.controller_faults, 0);
+}
+
+TEST(ClosedLoop, TheNonRedundantAndThePointRobotsTrackToo) {
+  const LoopResult a = run(write_deploy("r3rrr", {{"robot", "planar_3rrr"}}));
+  EXPECT_LE(a.summary.max_tracking_error_m, 10e-6);
+  EXPECT_EQ(a.summary.controller_faults, 0);
+  const LoopResult b =
+      run(write_deploy("rpoint", {{"robot", "planar_point_3rr"}, {"trajectory", "default_point"}}));
+  EXPECT_LE(b.summary.max_tracking_error_m, 10e-6);
+  EXPECT_EQ(b.summary.controller_faults, 0);
+  RecordProperty("planar_3rrr_max_error_um", std::to_string(a.summary.max_tracking_error_m * 1e6));
+  RecordProperty("planar_point_3rr_max_error_um", std::to_string(b.summary.max_tracking_error_m * 1e6));
+}
+
+TEST(ClosedLoop, WithDrivesTheErrorIsLargerThanOnTheIdealPlant) {
+  const LoopResult ideal = run(write_deploy("fig5_ideal", {{"controller", "fig5"}, {"trajectory", "slow"}}));
+  const LoopResult drives = run(write_deploy(
+      "fig5_drives", {{"controller", "fig5"}, {"trajectory", "slow"}, {"plant", "with_drives"}}));
+  EXPECT_GT(drives.summary.max_tracking_error_m, ideal.summary.max_tracking_error_m);
+  EXPECT_EQ(drives.summary.torque_sign_changes, 0);  // antibacklash holds on the real gears too
+  EXPECT_LT(drives.summary.max_tracking_error_m, 1e-3);  // stable: no limit cycle in the play
+}
+
+TEST(ClosedLoop, LockstepRunsRepeatBitForBit) {
+  const std::string file = write_deploy("repeat", {{"plant", "with_drives"}, {"controller", "fig5"}});
+  const LoopResult a = run(file), b = run(file);
+  ASSERT_EQ(a.log.rows().size(), b.log.rows().size());
+  for (std::size_t i = 0; i < a.log.rows().size(); ++i) {
+    ASSERT_EQ(a.log.rows()[i].true_pose, b.log.rows()[i].true_pose) << "row " << i;
+    ASSERT_EQ(a.log.rows()[i].torque, b.log.rows()[i].torque) << "row " << i;
+  }
+}
+
+TEST(LoopSetup, ABadDeployFileNamesTheKey) {
+  const std::string file = ::testing::TempDir() + "bad_deploy.yaml";
+  {
+    std::ofstream out(file);
+    out << "name: bad\nTs: 0.01\ntiming: sometimes\n";
+  }
+  try {
+    load_loop_setup(file);
+    FAIL() << "expected an error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("timing: must be one of"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace pgpc
