@@ -63,3 +63,9 @@ add_library(pgpc_dds STATIC
 target_include_directories(pgpc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(pgpc_dds PUBLIC pgpc_idl fastrtps fastcdr PRIVATE Threads::Threads)
 pgpc_warnings(pgpc_dds)
+
+# pgpc_node: what every component executable shares (command line, start-up handshake, the
+# READY wait, pgpc/status watching, stats file), so that each main() is short glue.
+add_library(pgpc_node STATIC node.cpp)
+target_link_libraries(pgpc_node PUBLIC pgpc_dds pgpc_core PRIVATE Threads::Threads)
+pgpc_warnings(pgpc_node)

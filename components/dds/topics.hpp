@@ -87,9 +87,12 @@ struct TopicTraits<DriveCommand> {
   static constexpr const char* kReaderProfile = "pgpc_drive_command_reader";
   static const detail::TopicDescriptor& descriptor() noexcept;
   static bool within_bounds(const DriveCommand& m) noexcept {
-    return m.torque().size() <= bounds::kMaxArms;
+    return m.torque().size() <= bounds::kMaxArms && m.fm().size() <= bounds::kMaxDof;
   }
-  static void reserve(DriveCommand& m) { m.torque().reserve(bounds::kMaxArms); }
+  static void reserve(DriveCommand& m) {
+    m.torque().reserve(bounds::kMaxArms);
+    m.fm().reserve(bounds::kMaxDof);
+  }
 };
 
 template <>

@@ -1,0 +1,524 @@
+#include "dds/node.hpp"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+
+#include "config/config_node.hpp"
+
+namespace pgpc::node {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+/// A stop was requested while starting up: a clean stop, exit 0.
+struct StopDuringStartup {};
+
+std::string usage(const Component& c) {
+  std::string text = std::string("usage: ") + c.name + " --deploy FILE" +
+                     (c.has_config ? " [--config FILE]" : "") +
+                     " [--domain N] [--out DIR] [--help]\n  " + c.purpose +
+                     "\n"
+                     "  --deploy FILE  deployment file (e.g. deploy/sim.yaml): robot, Ts, timing,\n"
+                     "                 command_timeout, dds, processes.<name>.config\n";
+  if (c.has_config) {
+    text += "  --config FILE  this component's config file (default: the deploy file's entry)\n";
+  }
+  text +=
+      "  --domain N     DDS domain id 0..232 (default: dds.domain_id)\n"
+      "  --out DIR      write the end-of-run stats to DIR/" +
+      std::string(c.name) +
+      ".json\n"
+      "exit codes: 0 clean stop, 1 run-time fault, 2 bad command line, 3 bad config\n";
+  return text;
+}
+
+/// Parses the command line; returns an error text ("" when fine) and sets `help`.
+std::string parse(const Component& c, int argc, char** argv, CommandLine& cli, bool& help) {
+  help = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      help = true;
+      return "";
+    }
+    const bool takes_value =
+        arg == "--deploy" || arg == "--domain" || arg == "--out" || (arg == "--config");
+    if (!takes_value) return "unknown argument '" + arg + "'";
+    if (arg == "--config" && !c.has_config) {
+      return std::string("--config: ") + c.name + " has no config file of its own";
+    }
+    if (i + 1 >= argc) return arg + " needs a value";
+    const std::string value = argv[++i];
+    if (arg == "--deploy") {
+      cli.deploy_file = value;
+    } else if (arg == "--config") {
+      cli.config_file = value;
+    } else if (arg == "--out") {
+      cli.out_dir = value;
+    } else {
+      char* end = nullptr;
+      const long domain = std::strtol(value.c_str(), &end, 10);
+      if (value.empty() || *end != '\0' || domain < 0 || domain > 232) {
+        return "--domain: must be an integer in [0, 232], got '" + value + "'";
+      }
+      cli.domain = static_cast<std::uint32_t>(domain);
+    }
+  }
+  if (cli.deploy_file.empty()) return "--deploy FILE is required";
+  return "";
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (static_cast<unsigned char>(ch) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(ch));
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+StatusView view_of(const ComponentStatus& m) {
+  StatusView v;
+  v.name = m.name().to_string();
+  v.state = m.state();
+  v.samples = m.samples();
+  v.dropped = m.dropped();
+  v.deadline_misses = m.deadline_misses();
+  v.last_sample = m.last_sample();
+  v.fault = m.fault().to_string();
+  return v;
+}
+
+}  // namespace
+
+bool is_clock_client(std::string_view name) noexcept {
+  return std::find(kClockClients.begin(), kClockClients.end(), name) != kClockClients.end();
+}
+
+Percentiles percentiles(std::vector<double> values) {
+  Percentiles p;
+  if (values.empty()) return p;
+  std::sort(values.begin(), values.end());
+  const auto at = [&](double q) {
+    const auto i = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1) + 0.5);
+    return values[std::min(i, values.size() - 1)];
+  };
+  p.p50 = at(0.5);
+  p.p99 = at(0.99);
+  p.max = values.back();
+  return p;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+int run(const Component& component, int argc, char** argv,
+        const std::function<int(Node&)>& body) {
+  dds::set_log_component(component.name);
+  CommandLine cli;
+  bool help = false;
+  const std::string error = parse(component, argc, argv, cli, help);
+  if (help) {
+    std::fputs(usage(component).c_str(), stdout);
+    return kExitOk;
+  }
+  if (!error.empty()) {
+    dds::log_error("%s", error.c_str());
+    std::fputs(usage(component).c_str(), stderr);
+    return kExitUsage;
+  }
+  try {
+    dds::install_signal_handlers();
+  } catch (const std::exception& e) {
+    dds::log_error("%s", e.what());
+    return kExitFault;
+  }
+  DeployConfig deploy;
+  try {
+    deploy = load_deploy_config(cli.deploy_file);
+  } catch (const std::exception& e) {
+    dds::log_error("%s", e.what());
+    return kExitConfig;
+  }
+
+  if (component.realtime_priority && deploy.timing == TimingMode::kRealtime) {
+    sched_param param{};
+    param.sched_priority = kRealtimePriority;
+    if (::sched_setscheduler(0, SCHED_FIFO, &param) == 0) {
+      dds::log_info("realtime: SCHED_FIFO priority %d", kRealtimePriority);
+    } else {
+      dds::log_warn("realtime: no SCHED_FIFO priority (needs root or CAP_SYS_NICE): %s",
+                    std::strerror(errno));
+    }
+    // Memory locked: no page of the loop may be paged out and fault in (a major fault stalled
+    // the plant for 98 ms on a machine under memory pressure). Only where the lock limit
+    // allows all of it; MCL_FUTURE under a small limit would make later allocations fail.
+    rlimit limit{};
+    const bool unlimited = ::getrlimit(RLIMIT_MEMLOCK, &limit) == 0 &&
+                           limit.rlim_cur == RLIM_INFINITY;
+    if ((::geteuid() == 0 || unlimited) && ::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      dds::log_info("realtime: memory locked");
+    } else {
+      dds::log_warn("realtime: memory not locked (needs root or an unlimited RLIMIT_MEMLOCK)");
+    }
+  }
+  auto node = std::make_unique<Node>(component, std::move(cli), std::move(deploy));
+  int code = kExitOk;
+  try {
+    code = body(*node);
+  } catch (const StopDuringStartup&) {
+    dds::log_info("stopped during start-up");
+    code = kExitOk;
+  } catch (const Fault& e) {
+    node->fault(e.what());
+    code = kExitFault;
+  } catch (const std::exception& e) {
+    if (node->configured_) {
+      node->fault(e.what());
+      code = kExitFault;
+    } else {
+      dds::log_error("%s", e.what());
+      code = kExitConfig;
+    }
+  }
+  try {
+    node->write_stats(code);
+  } catch (const std::exception& e) {
+    dds::log_error("%s", e.what());
+    if (code == kExitOk) code = kExitFault;
+  }
+  node.reset();
+  return code;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+Node::Node(const Component& component, CommandLine command_line, DeployConfig deploy)
+    : component_(component), command_line_(std::move(command_line)), deploy_(std::move(deploy)) {}
+
+Node::~Node() {
+  if (watcher_.joinable()) {
+    watching_.store(false);
+    watcher_.join();
+  }
+  status_reader_.reset();
+  status_.reset();  // publishes STOPPED unless FAULT or STOPPED already
+  participant_.reset();
+}
+
+std::chrono::nanoseconds Node::sample_period() const noexcept {
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(deploy_.Ts * 1e9 + 0.5));
+}
+
+std::chrono::nanoseconds Node::command_timeout() const noexcept {
+  return std::chrono::nanoseconds(static_cast<std::int64_t>(deploy_.command_timeout * 1e9 + 0.5));
+}
+
+const std::string& Node::config_file(const std::string& deploy_entry) const noexcept {
+  return command_line_.config_file.empty() ? deploy_entry : command_line_.config_file;
+}
+
+std::uint32_t Node::domain() const noexcept {
+  return command_line_.domain ? *command_line_.domain
+                              : static_cast<std::uint32_t>(deploy_.domain_id);
+}
+
+// --- Start-up --------------------------------------------------------------------------------
+
+void Node::start_dds() {
+  dds::ParticipantOptions options;
+  options.domain_id = domain();
+  options.qos_file = deploy_.qos_profiles;
+  options.transport = dds::parse_transport(deploy_.transport);
+  options.name = component_.name;
+  try {
+    participant_ = std::make_unique<dds::Participant>(options);
+  } catch (const std::exception& e) {
+    throw ConfigError(deploy_.source + ": dds.qos_profiles: " + e.what());
+  }
+  status_ = std::make_unique<dds::StatusPublisher>(*participant_, component_.name);
+  notify_own();
+  status_reader_ = std::make_unique<dds::Reader<ComponentStatus>>(*participant_);
+  startup_deadline_ = Clock::now() + kStartupTimeout;
+  watching_.store(true);
+  watcher_ = std::thread([this] { watch_status(); });
+  dds::log_info("domain %u, %s transport, %s, waiting for peers", options.domain_id,
+                deploy_.transport.c_str(), to_string(deploy_.timing));
+}
+
+dds::Participant& Node::participant() {
+  if (!participant_) throw std::logic_error("node: start_dds() first");
+  return *participant_;
+}
+
+dds::StatusPublisher& Node::status() {
+  if (!status_) throw std::logic_error("node: start_dds() first");
+  return *status_;
+}
+
+std::chrono::milliseconds Node::startup_left() const {
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(startup_deadline_ -
+                                                                          Clock::now());
+  return std::max(left, std::chrono::milliseconds(0));
+}
+
+void Node::wait_for_peers_impl(const char* topic, std::size_t count,
+                               const std::function<bool(std::chrono::milliseconds)>& wait) {
+  if (wait(startup_left())) return;
+  if (dds::stop_requested()) throw StopDuringStartup{};
+  throw Fault("start-up timeout: " + std::string(topic) + " has not matched " +
+              std::to_string(count) + " peer(s) within " +
+              std::to_string(kStartupTimeout.count()) + " s");
+}
+
+void Node::ready() {
+  status().set_state(STATE_READY);
+  configured_ = true;
+  notify_own();
+  dds::log_info("ready");
+}
+
+void Node::running() {
+  if (running_) return;
+  running_ = true;
+  status().set_state(STATE_RUNNING);
+  notify_own();
+}
+
+void Node::fault(const std::string& reason) {
+  dds::log_error("%s", reason.c_str());
+  if (!status_) return;
+  {
+    std::lock_guard<std::mutex> lock(own_mutex_);
+    own_fault_ = reason.substr(0, 128);
+  }
+  status_->set_fault(reason);
+  notify_own();
+}
+
+void Node::stopped() {
+  status().set_state(STATE_STOPPED);
+  notify_own();
+  status_->writer().wait_for_acknowledgments(std::chrono::milliseconds(1000));
+}
+
+void Node::notify_own() {
+  if (!on_status_change_ || !status_) return;
+  StatusView v;
+  {
+    std::lock_guard<std::mutex> lock(own_mutex_);
+    v.state = status_->state();
+    if (own_notified_ && *own_notified_ == v.state) return;
+    own_notified_ = v.state;
+    if (v.state == STATE_FAULT) v.fault = own_fault_;
+  }
+  v.name = component_.name;
+  v.samples = status_->samples();
+  v.dropped = status_->dropped();
+  v.deadline_misses = status_->deadline_misses();
+  on_status_change_(v);
+}
+
+// --- pgpc/status -----------------------------------------------------------------------------
+
+void Node::on_status_change(std::function<void(const StatusView&)> callback) {
+  on_status_change_ = std::move(callback);
+}
+
+void Node::watch_status() {
+  while (watching_.load()) {
+    const dds::WaitResult r = status_reader_->wait(kPoll);
+    // After a stop request every wait returns at once: keep taking, at a calm pace.
+    if (r == dds::WaitResult::kStopped || r == dds::WaitResult::kError) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    take_statuses();
+  }
+}
+
+void Node::take_statuses() {
+  ComponentStatus message;
+  while (status_reader_->take(message) == dds::TakeResult::kSample) {
+    StatusView v = view_of(message);
+    if (v.name == component_.name) continue;
+    bool changed = false;
+    bool clock_stopped_now = false;
+    {
+      std::lock_guard<std::mutex> lock(statuses_mutex_);
+      auto found = statuses_.find(v.name);
+      changed = found == statuses_.end() || found->second.state != v.state ||
+                found->second.fault != v.fault;
+      statuses_[v.name] = v;
+      if (!is_clock_client(v.name)) {
+        if (v.state == STATE_STOPPED && !clock_stopped_.load()) {
+          clock_stopped_.store(true);
+          clock_stopped_now = true;
+        }
+      }
+    }
+    statuses_changed_.notify_all();
+    if (changed && on_status_change_) on_status_change_(v);
+    if (clock_stopped_now) {
+      dds::log_info("%s reported STOPPED", v.name.c_str());
+      if (stop_with_clock_.load()) dds::request_stop();
+    }
+  }
+}
+
+void Node::wait_until_ready(const std::vector<std::string>& names) {
+  std::unique_lock<std::mutex> lock(statuses_mutex_);
+  const auto missing = [&] {
+    std::string list;
+    for (const std::string& name : names) {
+      const auto found = statuses_.find(name);
+      if (found == statuses_.end() ||
+          (found->second.state != STATE_READY && found->second.state != STATE_RUNNING)) {
+        list += (list.empty() ? "" : ", ") + name;
+      }
+    }
+    return list;
+  };
+  for (;;) {
+    const std::string list = missing();
+    if (list.empty()) return;
+    if (dds::stop_requested()) throw StopDuringStartup{};
+    if (Clock::now() >= startup_deadline_) {
+      throw Fault("start-up timeout: not READY on pgpc/status within " +
+                  std::to_string(kStartupTimeout.count()) + " s: " + list);
+    }
+    statuses_changed_.wait_for(lock, kPoll);
+  }
+}
+
+// --- The loop --------------------------------------------------------------------------------
+
+void Node::throttled_warn(Throttle& throttle, const char* text) noexcept {
+  const std::int64_t now = dds::monotonic_ns();
+  std::int64_t last = throttle.last_ns.load();
+  if ((last != 0 && now - last < 1000000000) || !throttle.last_ns.compare_exchange_strong(last, now)) {
+    throttle.skipped.fetch_add(1);
+    return;
+  }
+  const std::uint64_t skipped = throttle.skipped.exchange(0);
+  if (skipped > 0) {
+    dds::log_warn("%s (and %llu more like it in the last second)", text,
+                  static_cast<unsigned long long>(skipped));
+  } else {
+    dds::log_warn("%s", text);
+  }
+}
+
+void Node::drop(const char* format, ...) noexcept {
+  if (status_) status_->count_dropped();
+  char text[512];
+  std::size_t used = static_cast<std::size_t>(std::snprintf(text, sizeof text, "dropped: "));
+  std::va_list args;
+  va_start(args, format);
+  std::vsnprintf(text + used, sizeof text - used, format, args);
+  va_end(args);
+  throttled_warn(drop_throttle_, text);
+}
+
+void Node::publish_failed(const char* topic, const char* why) noexcept {
+  char text[256];
+  std::snprintf(text, sizeof text, "could not write on %s: %s", topic, why);
+  throttled_warn(publish_throttle_, text);
+}
+
+bool Node::publish_retry(const std::function<bool()>& write, const char* topic) {
+  if (!lockstep()) {
+    publish_failed(topic, "refused by Fast DDS");
+    return false;
+  }
+  // Lockstep KEEP_ALL: write() waited max_blocking_time for a reader to take; try again.
+  const auto deadline = Clock::now() + kLockstepTimeout;
+  while (!dds::stop_requested()) {
+    if (write()) return true;
+    if (Clock::now() >= deadline) {
+      throw Fault(std::string("lockstep: ") + topic + " stayed full for " +
+                  std::to_string(kLockstepTimeout.count()) + " s (a reader stopped taking)");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
+void Node::check_peer(std::size_t matched, const char* topic) {
+  if (matched > 0 || clock_stopped()) {
+    peer_lost_since_ns_ = 0;
+    return;
+  }
+  const std::int64_t now = dds::monotonic_ns();
+  if (peer_lost_since_ns_ == 0) {
+    peer_lost_since_ns_ = now;
+    return;
+  }
+  if (now - peer_lost_since_ns_ >
+      std::chrono::duration_cast<std::chrono::nanoseconds>(kPeerLostGrace).count()) {
+    throw Fault(std::string("peer lost: no writer on ") + topic);
+  }
+}
+
+// --- Stats -----------------------------------------------------------------------------------
+
+void Node::stat(const std::string& key, double value) { stats_.emplace_back(key, json_number(value)); }
+
+void Node::stat(const std::string& key, const Percentiles& p) {
+  stats_.emplace_back(key, "{\"p50_us\": " + json_number(p.p50) + ", \"p99_us\": " +
+                               json_number(p.p99) + ", \"max_us\": " + json_number(p.max) + "}");
+}
+
+void Node::write_stats(int exit_code) const {
+  if (command_line_.out_dir.empty()) return;
+  std::filesystem::create_directories(command_line_.out_dir);
+  const std::string path = command_line_.out_dir + "/" + component_.name + ".json";
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write");
+  const ComponentState state = status_ ? status_->state() : STATE_STOPPED;
+  std::string fault;
+  {
+    std::lock_guard<std::mutex> lock(own_mutex_);
+    if (state == STATE_FAULT) fault = own_fault_;
+  }
+  out << "{\n"
+      << "  \"name\": " << json_string(component_.name) << ",\n"
+      << "  \"exit_code\": " << exit_code << ",\n"
+      << "  \"state\": " << json_string(state == STATE_FAULT ? "FAULT" : "STOPPED") << ",\n"
+      << "  \"fault\": " << json_string(fault) << ",\n"
+      << "  \"timing\": " << json_string(to_string(deploy_.timing)) << ",\n"
+      << "  \"samples\": " << (status_ ? status_->samples() : 0) << ",\n"
+      << "  \"dropped\": " << (status_ ? status_->dropped() : 0) << ",\n"
+      << "  \"deadline_misses\": " << (status_ ? status_->deadline_misses() : 0);
+  for (const auto& [key, value] : stats_) out << ",\n  " << json_string(key) << ": " << value;
+  out << "\n}\n";
+  if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace pgpc::node

@@ -1,0 +1,287 @@
+#pragma once
+// pgpc_node: what every component executable shares, so that its main() is short glue.
+//
+//   int main(int argc, char** argv) {
+//     return pgpc::node::run({"gpc_controller", kPurpose}, argc, argv, run_controller);
+//   }
+//   int run_controller(pgpc::node::Node& node) {
+//     ... build the core objects from node.deploy() and node.config_file(...)  (throws -> exit 3)
+//     node.start_dds();                          // participant, STARTING on pgpc/status
+//     dds::Reader<DriveState> states(node.participant()); ...
+//     node.wait_for_peers(states, 1); ...        // 30 s, then exit 1 naming the topic
+//     node.ready();                              // READY; from here a throw is a fault (exit 1)
+//     while (!dds::stop_requested()) { ... }     // stops on a signal or the plant's STOPPED
+//     return node::kExitOk;
+//   }
+//
+// The command line (docs: deploy/README.md), identical for every component:
+//   <name> --deploy FILE [--config FILE] [--domain N] [--out DIR] [--help]
+// Exit codes: 0 clean stop (run done, SIGINT/SIGTERM), 1 run-time fault (watchdog, peer lost,
+// start-up timeout), 2 bad command line, 3 bad config (the message names the file and key).
+// Logs go to stderr prefixed "[name]" (dds/log.hpp).
+//
+// pgpc/status as this process sees it: a watcher thread takes every ComponentStatus. The
+// components other than the sample clock owner are the kClockClients; any other name is the
+// clock owner (plant_simulator or hardware_bridge), so no component needs to know which one
+// runs. When the clock owner reports STOPPED, the watcher requests a stop (dds::request_stop)
+// unless the component asked to be told instead (the recorder).
+//
+// Stats: at exit, run() writes --out DIR/<name>.json: state, exit code, the status counters and
+// whatever the component added with stat().
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "config/deploy_config.hpp"
+#include "dds/clock.hpp"
+#include "dds/log.hpp"
+#include "dds/participant.hpp"
+#include "dds/reader.hpp"
+#include "dds/shutdown.hpp"
+#include "dds/status_publisher.hpp"
+#include "dds/topics.hpp"
+#include "dds/writer.hpp"
+
+namespace pgpc::node {
+
+enum ExitCode : int { kExitOk = 0, kExitFault = 1, kExitUsage = 2, kExitConfig = 3 };
+
+/// The components the sample clock owner waits for (READY) before it starts sample 0. Any
+/// other name on pgpc/status is the clock owner itself.
+inline constexpr std::array<const char*, 4> kClockClients = {"trajectory_planner", "gpc_controller",
+                                                             "drive_allocator", "recorder"};
+bool is_clock_client(std::string_view name) noexcept;
+
+/// Start-up: peers matched and every client READY within this, else a fault naming what is
+/// missing.
+inline constexpr std::chrono::seconds kStartupTimeout{30};
+/// Lockstep safety timeout: the plant waits this long for command k; a writer whose KEEP_ALL
+/// history stays full this long gives up.
+inline constexpr std::chrono::seconds kLockstepTimeout{10};
+/// Poll period of the loops' waits (how often they look at stop requests and lost peers).
+inline constexpr std::chrono::milliseconds kPoll{100};
+/// A peer's writer gone for this long, while the clock owner has not said STOPPED: a fault.
+inline constexpr std::chrono::seconds kPeerLostGrace{2};
+
+struct Component {
+  const char* name;     ///< process name: log prefix, status key, stats file name
+  const char* purpose;  ///< one or two lines for --help
+  bool has_config = true;  ///< false: --config is refused (the recorder has no file of its own)
+  /// In realtime mode, run at SCHED_FIFO priority kRealtimePriority (every thread, Fast DDS's
+  /// included, inherits it) with memory locked, when the process may (root, CAP_SYS_NICE,
+  /// an unlimited RLIMIT_MEMLOCK); the loop processes do, the recorder does not.
+  bool realtime_priority = true;
+};
+
+/// SCHED_FIFO priority of the loop processes in realtime mode (1..99; below the kernel's own
+/// threaded interrupt handlers at 50).
+inline constexpr int kRealtimePriority = 40;
+
+struct CommandLine {
+  std::string deploy_file;
+  std::string config_file;  ///< empty: the deploy file's entry for this component
+  std::optional<std::uint32_t> domain;
+  std::string out_dir;      ///< empty: no stats file
+};
+
+/// A run-time fault: run() publishes FAULT with the text, logs it and returns 1.
+class Fault : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One component's last status as received on pgpc/status.
+struct StatusView {
+  std::string name;
+  ComponentState state = STATE_STARTING;
+  std::uint64_t samples = 0;
+  std::uint64_t dropped = 0;
+  std::uint64_t deadline_misses = 0;
+  std::uint64_t last_sample = 0;
+  std::string fault;
+};
+
+/// p50 / p99 / max of a set of values (nearest rank); zeros when empty.
+struct Percentiles {
+  double p50 = 0.0, p99 = 0.0, max = 0.0;
+};
+Percentiles percentiles(std::vector<double> values);
+
+class Node;
+
+/// Parses the command line (--help: usage, exit 0; bad: exit 2), sets the log prefix, installs
+/// the signal handlers, loads the deploy file (bad: exit 3) and calls body. Maps what body
+/// throws to the exit codes: before ready(), any exception is a bad config (3); after it, a
+/// fault (1). Writes the stats file, then the Node goes (STOPPED on pgpc/status unless FAULT).
+int run(const Component& component, int argc, char** argv,
+        const std::function<int(Node&)>& body);
+
+class Node {
+ public:
+  Node(const Component& component, CommandLine command_line, DeployConfig deploy);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  const char* name() const noexcept { return component_.name; }
+  const CommandLine& command_line() const noexcept { return command_line_; }
+  const DeployConfig& deploy() const noexcept { return deploy_; }
+  bool lockstep() const noexcept { return deploy_.timing == TimingMode::kLockstep; }
+  /// Ts and command_timeout of the deploy file.
+  std::chrono::nanoseconds sample_period() const noexcept;
+  std::chrono::nanoseconds command_timeout() const noexcept;
+  /// --config if given, else `deploy_entry` (this component's file in the deploy file).
+  const std::string& config_file(const std::string& deploy_entry) const noexcept;
+  /// The DDS domain: --domain if given, else dds.domain_id.
+  std::uint32_t domain() const noexcept;
+
+  // --- Start-up ---------------------------------------------------------------------------
+
+  /// Creates the participant (domain, dds.qos_profiles, dds.transport), the status publisher
+  /// (STARTING) and the status watcher. Call once, after the core objects are configured.
+  /// Throws ConfigError naming dds.qos_profiles when Fast DDS rejects the profiles.
+  void start_dds();
+  dds::Participant& participant();
+  dds::StatusPublisher& status();
+
+  /// Waits until `endpoint` has at least `count` peers, within what is left of
+  /// kStartupTimeout (counted from start_dds()). Throws Fault naming the topic on timeout.
+  template <typename Endpoint>
+  void wait_for_peers(const Endpoint& endpoint, std::size_t count) {
+    wait_for_peers_impl(Endpoint::topic_name(), count, [&endpoint, count](auto timeout) {
+      return endpoint.wait_for_matched(count, timeout);
+    });
+  }
+  /// READY on pgpc/status. From here on an exception is a run-time fault (exit 1).
+  void ready();
+  /// RUNNING (once; later calls do nothing).
+  void running();
+  /// FAULT with `reason` on pgpc/status and in the log.
+  void fault(const std::string& reason);
+  /// STOPPED on pgpc/status, then waits (up to 1 s) until the readers acknowledged it.
+  void stopped();
+
+  // --- pgpc/status as seen by this process ------------------------------------------------
+
+  /// The clock owner's start condition: every name READY (or further) within what is left of
+  /// kStartupTimeout. Throws Fault naming the missing ones on timeout.
+  void wait_until_ready(const std::vector<std::string>& names);
+  /// True once the clock owner reported STOPPED.
+  bool clock_stopped() const noexcept { return clock_stopped_.load(); }
+  /// Default true: the clock owner's STOPPED requests a stop. The recorder sets false and
+  /// polls clock_stopped(), to drain what is still in flight.
+  void set_stop_with_clock(bool stop) noexcept { stop_with_clock_.store(stop); }
+  /// Called (from the watcher thread, or from the caller of ready()/running()/fault()/stopped()
+  /// for this component's own status) whenever a component's state or fault text changes.
+  /// Set before start_dds().
+  void on_status_change(std::function<void(const StatusView&)> callback);
+
+  // --- The loop ---------------------------------------------------------------------------
+
+  /// Counts a dropped inbound message (StatusPublisher::count_dropped) and logs why, at most
+  /// once a second (with the number left unlogged). Allocation-free.
+  void drop(const char* format, ...) noexcept PGPC_PRINTF_FORMAT(2, 3);
+  /// Call when a wait timed out: if `matched` is 0 for kPeerLostGrace while the clock owner has
+  /// not said STOPPED, throws Fault("peer lost: no writer on <topic>").
+  void check_peer(std::size_t matched, const char* topic);
+  /// Writes a sample. Lockstep: retries while the KEEP_ALL history is full, up to
+  /// kLockstepTimeout (then throws Fault), or until a stop is requested (returns false).
+  /// Realtime: one try; false (logged, rate-limited) if Fast DDS refused it.
+  template <typename T>
+  bool publish(dds::Writer<T>& writer, const T& sample) {
+    const std::uint64_t refused = writer.out_of_bounds();
+    if (writer.write(sample)) return true;
+    if (writer.out_of_bounds() != refused) {
+      publish_failed(dds::Writer<T>::topic_name(), "a sequence exceeds its IDL bound");
+      return false;
+    }
+    return publish_retry([&writer, &sample] { return writer.write(sample); },
+                         dds::Writer<T>::topic_name());
+  }
+
+  /// Before a writer goes: waits (up to 1 s) until every matched reader acknowledged every
+  /// sample, so the last sample of a run is not lost with the writer (with the shm transport
+  /// a reader that had not yet taken it in lost it otherwise; measured on 2.9.1).
+  template <typename T>
+  void flush(const dds::Writer<T>& writer) {
+    if (!writer.wait_for_acknowledgments(std::chrono::milliseconds(1000))) {
+      dds::log_warn("%s: not every reader acknowledged the last samples", writer.topic_name());
+    }
+  }
+
+  // --- Stats file -------------------------------------------------------------------------
+
+  /// Adds "key": value to <name>.json (numbers; non-finite ones are written as null).
+  void stat(const std::string& key, double value);
+  /// Adds "key": {"p50_us": .., "p99_us": .., "max_us": ..}.
+  void stat(const std::string& key, const Percentiles& p);
+  /// Writes --out DIR/<name>.json (nothing without --out).
+  void write_stats(int exit_code) const;
+
+ private:
+  friend int run(const Component&, int, char**, const std::function<int(Node&)>&);
+
+  void wait_for_peers_impl(const char* topic, std::size_t count,
+                           const std::function<bool(std::chrono::milliseconds)>& wait);
+  bool publish_retry(const std::function<bool()>& write, const char* topic);
+  void publish_failed(const char* topic, const char* why) noexcept;
+  /// log_warn at most once a second per limiter; counts what it left out.
+  struct Throttle {
+    std::atomic<std::int64_t> last_ns{0};
+    std::atomic<std::uint64_t> skipped{0};
+  };
+  static void throttled_warn(Throttle& throttle, const char* text) noexcept;
+  void watch_status();
+  void take_statuses();
+  void notify_own();
+  std::chrono::milliseconds startup_left() const;
+
+  Component component_;
+  CommandLine command_line_;
+  DeployConfig deploy_;
+  bool configured_ = false;  // ready() was called: exceptions are faults from here
+
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::StatusPublisher> status_;
+  std::unique_ptr<dds::Reader<ComponentStatus>> status_reader_;
+  std::chrono::steady_clock::time_point startup_deadline_{};
+
+  // Watcher thread and what it saw.
+  std::thread watcher_;
+  std::atomic<bool> watching_{false};
+  mutable std::mutex statuses_mutex_;
+  std::condition_variable statuses_changed_;
+  std::map<std::string, StatusView> statuses_;
+  std::atomic<bool> clock_stopped_{false};
+  std::atomic<bool> stop_with_clock_{true};
+  std::function<void(const StatusView&)> on_status_change_;
+  mutable std::mutex own_mutex_;  // guards own_fault_ and own_notified_
+  std::string own_fault_;
+  std::optional<ComponentState> own_notified_;
+
+  // Rate limits of drop() and publish_failed() (hot path: atomics only).
+  Throttle drop_throttle_;
+  Throttle publish_throttle_;
+  // check_peer(): when the peer went missing (0: it is there).
+  std::int64_t peer_lost_since_ns_ = 0;
+  bool running_ = false;
+
+  std::vector<std::pair<std::string, std::string>> stats_;  // key, JSON value
+};
+
+}  // namespace pgpc::node

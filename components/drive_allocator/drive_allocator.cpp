@@ -1,0 +1,116 @@
+// drive_allocator: drive torques from the controller's output by (17), with the antibacklash
+// preload (core/control/allocation_stage.hpp), as a DDS process.
+//
+// Ports:
+//   in   pgpc/generalized_force  GeneralizedForce  answer to k: u (n_u: FM [N, N, N m] two-step,
+//                                                  drive torques [N m] direct), pose estimate
+//                                                  [m, m, rad] (n), solver_status
+//   out  pgpc/drive_command      DriveCommand      torques for [k, k+1] [N m] (m), fm
+//                                                  [N, N, N m] (n, for the log),
+//                                                  allocation_status, state_stamp_ns echo
+//   out  pgpc/status             ComponentStatus
+//
+// Per sample: take GeneralizedForce k; if the controller's status is usable,
+// AllocationStage::step(pose estimate, u); if not, zero torque and kAllocationSkipped. Publish
+// DriveCommand k. No heap allocation on that path apart from Fast DDS's own write() internals.
+//
+//   drive_allocator --deploy FILE [--config FILE] [--domain N] [--out DIR]
+
+#include <cstdint>
+
+#include "control/allocation_stage.hpp"
+#include "control/controller_config.hpp"
+#include "dds/node.hpp"
+#include "dds/node_message.hpp"
+#include "robot/robot_config.hpp"
+
+namespace pgpc {
+namespace {
+
+using dds::TakeResult;
+using dds::WaitResult;
+using node::as_vector;
+using node::valid_sequence;
+using ull = unsigned long long;
+
+constexpr auto kLastControllerStatus = static_cast<std::uint32_t>(ControllerStatus::kBadInput);
+
+int run_allocator(node::Node& node) {
+  const DeployConfig& deploy = node.deploy();
+  const RobotModel model(load_robot_description(deploy.robot));
+  const ControllerConfig config = load_controller_config(node.config_file(deploy.allocator), model);
+  AllocationStage stage;
+  stage.configure(model, config.allocation, config.gpc.design);
+  const int n = model.dof(), m = model.arm_count(), n_u = stage.input_size();
+  const ControlDesign design =
+      config.gpc.design == Design::kTwoStep ? DESIGN_TWO_STEP : DESIGN_DIRECT;
+
+  node.start_dds();
+  const bool lockstep = node.lockstep();
+  dds::Reader<GeneralizedForce> forces(node.participant());
+  dds::Writer<DriveCommand> commands(node.participant(),
+                                     lockstep ? "pgpc_drive_command_lockstep_writer"
+                                              : dds::TopicTraits<DriveCommand>::kWriterProfile);
+  GeneralizedForce force = dds::make_sample<GeneralizedForce>();
+  DriveCommand command = dds::make_sample<DriveCommand>();
+  StageResult result;
+
+  node.wait_for_peers(forces, 1);    // the controller
+  node.wait_for_peers(commands, 2);  // the plant and the recorder
+  node.ready();
+
+  std::uint64_t next = 0;  // samples below this are stale
+  while (!dds::stop_requested()) {
+    const WaitResult waited = forces.wait(node::kPoll);
+    if (waited == WaitResult::kTimeout) node.check_peer(forces.matched(), forces.topic_name());
+    if (waited != WaitResult::kReady) continue;
+    while (forces.take(force) == TakeResult::kSample) {
+      const std::uint64_t k = force.sample();
+      if (k < next || (lockstep && k != next)) {
+        node.drop("GeneralizedForce %llu: expected sample %llu", static_cast<ull>(k),
+                  static_cast<ull>(next));
+        continue;
+      }
+      if (force.design() != design || force.solver_status() > kLastControllerStatus) {
+        node.drop("GeneralizedForce %llu: other design or unknown solver_status %u",
+                  static_cast<ull>(k), static_cast<unsigned>(force.solver_status()));
+        continue;
+      }
+      const bool usable_input = usable(static_cast<ControllerStatus>(force.solver_status()));
+      if (usable_input && (!valid_sequence(force.u(), n_u) || !valid_sequence(force.pose_estimate(), n))) {
+        node.drop("GeneralizedForce %llu: u not %d or pose not %d finite values",
+                  static_cast<ull>(k), n_u, n);
+        continue;
+      }
+      node.running();
+      if (usable_input) {
+        stage.step(as_vector(force.pose_estimate()), as_vector(force.u()), result);
+        node::assign(command.torque(), result.allocation.torque);
+        node::assign(command.fm(), result.FM);
+        command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
+      } else {
+        // No usable control: the safe command is zero torque.
+        command.torque().assign(static_cast<std::size_t>(m), 0.0);
+        command.fm().assign(static_cast<std::size_t>(n), 0.0);
+        command.allocation_status(kAllocationSkipped);
+      }
+      command.sample(k);
+      command.state_stamp_ns(force.state_stamp_ns());
+      command.stamp_ns(dds::monotonic_ns());
+      node.publish(commands, command);
+      node.status().count_sample(k);
+      next = k + 1;
+    }
+  }
+  node.flush(commands);
+  return node::kExitOk;
+}
+
+}  // namespace
+}  // namespace pgpc
+
+int main(int argc, char** argv) {
+  return pgpc::node::run({"drive_allocator", "The drive allocator (17): GeneralizedForce k in, "
+                                             "DriveCommand k (drive torques) out."},
+                         argc, argv, pgpc::run_allocator);
+}

@@ -1,0 +1,151 @@
+// gpc_controller: the GPC path controller (paper (6)-(16), core/control/path_controller.hpp) as
+// a DDS process.
+//
+// Ports:
+//   in   pgpc/drive_state        DriveState        sample k: q1 [rad], dq1 [rad/s], m each
+//                                                  (true_pose is never read)
+//   in   pgpc/reference          ReferenceWindow   window k: w(k+1..k+N) [m, m, rad], N n values;
+//                                                  pose = w(k)
+//   out  pgpc/generalized_force  GeneralizedForce  answer to k: u(k) (FM [N, N, N m] two-step,
+//                                                  drive torques [N m] direct), pose and velocity
+//                                                  estimate, sqrt_j, solver_status
+//                                                  (ControllerStatus), state_stamp_ns echo
+//   out  pgpc/status             ComponentStatus
+//
+// Per sample: take DriveState k, find ReferenceWindow k (kept by sample number; waits for it if
+// it is not there yet), PathController::step, publish GeneralizedForce k. No heap allocation on
+// that path apart from Fast DDS's own write() internals (components/dds/README.md).
+//
+//   gpc_controller --deploy FILE [--config FILE] [--domain N] [--out DIR]
+
+#include <chrono>
+#include <cstdint>
+
+#include "control/controller_config.hpp"
+#include "control/path_controller.hpp"
+#include "dds/node.hpp"
+#include "dds/node_message.hpp"
+#include "reference_ring.hpp"
+#include "robot/robot_config.hpp"
+
+namespace pgpc {
+namespace {
+
+using dds::TakeResult;
+using dds::WaitResult;
+using node::as_vector;
+using node::valid_sequence;
+using ull = unsigned long long;
+
+int run_controller(node::Node& node) {
+  const DeployConfig& deploy = node.deploy();
+  const RobotModel model(load_robot_description(deploy.robot));
+  const ControllerConfig config = load_controller_config(node.config_file(deploy.controller), model);
+  PathController controller;
+  controller.configure(model, config.gpc, deploy.Ts);
+  const int m = model.arm_count();
+  ReferenceRing references(model.dof(), controller.horizon());
+
+  node.start_dds();
+  const bool lockstep = node.lockstep();
+  dds::Reader<DriveState> states(node.participant());
+  dds::Reader<ReferenceWindow> windows(
+      node.participant(),
+      lockstep ? "pgpc_reference_lockstep_reader" : dds::TopicTraits<ReferenceWindow>::kReaderProfile);
+  dds::Writer<GeneralizedForce> forces(
+      node.participant(), lockstep ? "pgpc_generalized_force_lockstep_writer"
+                                   : dds::TopicTraits<GeneralizedForce>::kWriterProfile);
+  DriveState state = dds::make_sample<DriveState>();
+  ReferenceWindow window = dds::make_sample<ReferenceWindow>();
+  GeneralizedForce force = dds::make_sample<GeneralizedForce>();
+  force.design(config.gpc.design == Design::kTwoStep ? DESIGN_TWO_STEP : DESIGN_DIRECT);
+  ControllerOutput out;
+
+  node.wait_for_peers(states, 1);      // the plant
+  node.wait_for_peers(windows, 1);     // the planner
+  node.wait_for_peers(forces, 2);      // the allocator and the recorder
+  node.ready();
+
+  std::uint64_t next = 0;  // samples below this are stale
+  const auto take_windows = [&] {
+    while (windows.take(window) == TakeResult::kSample) {
+      const ReferenceRing::Put put = references.put(window, next);
+      if (put != ReferenceRing::Put::kStored) {
+        node.drop("ReferenceWindow %llu: %s", static_cast<ull>(window.sample()),
+                  ReferenceRing::to_string(put));
+      }
+    }
+  };
+  // Window k, waiting for it up to the lockstep timeout or one sample period (realtime).
+  const auto window_for = [&](std::uint64_t k) -> const ReferenceRing::Window* {
+    const std::chrono::nanoseconds patience =
+        lockstep ? std::chrono::nanoseconds(node::kLockstepTimeout) : node.sample_period();
+    const auto deadline = std::chrono::steady_clock::now() + patience;
+    take_windows();
+    for (;;) {
+      if (const ReferenceRing::Window* w = references.find(k)) return w;
+      const auto left = deadline - std::chrono::steady_clock::now();
+      if (left <= std::chrono::nanoseconds(0) || windows.wait(left) == WaitResult::kStopped) {
+        return nullptr;
+      }
+      take_windows();
+    }
+  };
+
+  bool started = false;
+  while (!dds::stop_requested()) {
+    const WaitResult waited = states.wait(node::kPoll);
+    if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
+    if (waited != WaitResult::kReady) continue;
+    while (states.take(state) == TakeResult::kSample) {
+      const std::uint64_t k = state.sample();
+      if (k < next || (lockstep && k != next)) {
+        node.drop("DriveState %llu: expected sample %llu", static_cast<ull>(k),
+                  static_cast<ull>(next));
+        continue;
+      }
+      if (!state.valid() || !valid_sequence(state.q1(), m) || !valid_sequence(state.dq1(), m)) {
+        node.drop("DriveState %llu: invalid, or q1/dq1 not %d finite values", static_cast<ull>(k),
+                  m);
+        continue;
+      }
+      const ReferenceRing::Window* w = window_for(k);
+      if (w == nullptr) {
+        if (dds::stop_requested()) break;
+        if (lockstep) throw node::Fault("no ReferenceWindow for sample " + std::to_string(k));
+        node.drop("DriveState %llu: no ReferenceWindow within one sample", static_cast<ull>(k));
+        next = k + 1;
+        continue;
+      }
+      if (!started) {
+        controller.reset(w->pose);  // the estimator's seed: the reference at the first sample
+        started = true;
+        node.running();
+      }
+      const ControllerStatus status =
+          controller.step(as_vector(state.q1()), as_vector(state.dq1()), w->w, out);
+      force.sample(k);
+      force.state_stamp_ns(state.stamp_ns());
+      node::assign(force.u(), out.u);
+      node::assign(force.pose_estimate(), out.pose);
+      node::assign(force.velocity_estimate(), out.velocity);
+      force.sqrt_j(out.sqrt_J);
+      force.solver_status(static_cast<std::uint32_t>(status));
+      force.stamp_ns(dds::monotonic_ns());
+      node.publish(forces, force);
+      node.status().count_sample(k);
+      next = k + 1;
+    }
+  }
+  node.flush(forces);
+  return node::kExitOk;
+}
+
+}  // namespace
+}  // namespace pgpc
+
+int main(int argc, char** argv) {
+  return pgpc::node::run({"gpc_controller", "The GPC path controller: DriveState k and "
+                                            "ReferenceWindow k in, GeneralizedForce k out."},
+                         argc, argv, pgpc::run_controller);
+}

@@ -1,0 +1,154 @@
+// recorder: listens to the whole loop and writes the run's log, as gpc_offline does.
+//
+// Ports:
+//   in   pgpc/reference          ReferenceWindow   pose = w(k)          -> reference
+//   in   pgpc/drive_state        DriveState        true_pose            -> true pose
+//   in   pgpc/generalized_force  GeneralizedForce  estimate, sqrt_j, controller status
+//   in   pgpc/drive_command      DriveCommand      fm, torque, allocation status
+//   in   pgpc/status             ComponentStatus   every component's state (for the launcher)
+//   out  pgpc/status             ComponentStatus
+//   out  --out DIR/log.csv, DIR/summary.json       (RunLog, run_info(setup): byte-identical to
+//                                                  gpc_offline's for a lockstep run)
+//   out  stdout, one line per event, for deploy/launch:
+//          PROGRESS <k> <K> <max_error_m>        every 50 samples and at the end
+//          STATUS <name> <STATE> <samples> <dropped> <deadline_misses> [fault text]
+//          DONE <rows>                           files written
+//
+// It writes the files when the clock owner (plant or bridge) reports STOPPED and what is still
+// in flight has arrived (at most 1 s more), or on SIGINT/SIGTERM with what it has.
+//
+//   recorder --deploy FILE [--domain N] --out DIR
+
+#include <atomic>
+#include <chrono>
+#include <cstdarg>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "dds/node.hpp"
+#include "loop_setup.hpp"
+#include "offline_loop.hpp"
+#include "sample_table.hpp"
+
+namespace pgpc {
+namespace {
+
+using ull = unsigned long long;
+
+constexpr std::uint64_t kProgressEvery = 50;
+constexpr auto kDrainGrace = std::chrono::seconds(1);
+
+/// stdout lines for the launcher: whole lines, flushed, from any thread.
+void say(const char* format, ...) PGPC_PRINTF_FORMAT(1, 2);
+void say(const char* format, ...) {
+  static std::mutex mutex;
+  std::lock_guard<std::mutex> lock(mutex);
+  std::va_list args;
+  va_start(args, format);
+  std::vprintf(format, args);
+  va_end(args);
+  std::fputc('\n', stdout);
+  std::fflush(stdout);
+}
+
+/// Takes every sample of one topic into the table until `done` (one thread per Reader).
+template <typename T>
+void collect(dds::Reader<T>& reader, SampleTable& table, const std::atomic<bool>& done) {
+  T sample = dds::make_sample<T>();
+  while (!done.load()) {
+    if (reader.wait(node::kPoll) == dds::WaitResult::kStopped) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    while (reader.take(sample) == dds::TakeResult::kSample) table.put(sample);
+  }
+  while (reader.take(sample) == dds::TakeResult::kSample) table.put(sample);
+}
+
+int run_recorder(node::Node& node) {
+  const std::string& out_dir = node.command_line().out_dir;
+  if (out_dir.empty()) {
+    dds::log_error("--out DIR is required (where log.csv and summary.json go)");
+    return node::kExitUsage;
+  }
+  const LoopSetup setup = load_loop_setup(node.deploy().source);
+  std::filesystem::create_directories(out_dir);
+  const auto K = static_cast<std::uint64_t>(setup.trajectory->sample_count());
+  SampleTable table(setup.model->dof(), setup.model->arm_count(), K);
+
+  node.set_stop_with_clock(false);  // drain what is in flight, then stop
+  node.on_status_change([](const node::StatusView& s) {
+    say("STATUS %s %s %llu %llu %llu%s%s", s.name.c_str(), dds::to_string(s.state),
+        static_cast<ull>(s.samples), static_cast<ull>(s.dropped),
+        static_cast<ull>(s.deadline_misses), s.fault.empty() ? "" : " ", s.fault.c_str());
+  });
+  node.start_dds();
+  const char* profile = "pgpc_recorder_reader";
+  dds::Reader<ReferenceWindow> references(node.participant(), profile);
+  dds::Reader<DriveState> states(node.participant(), profile);
+  dds::Reader<GeneralizedForce> forces(node.participant(), profile);
+  dds::Reader<DriveCommand> commands(node.participant(), profile);
+  node.wait_for_peers(references, 1);
+  node.wait_for_peers(states, 1);
+  node.wait_for_peers(forces, 1);
+  node.wait_for_peers(commands, 1);
+  node.ready();
+
+  std::atomic<bool> done{false};
+  std::thread threads[] = {
+      std::thread([&] { collect(references, table, done); }),
+      std::thread([&] { collect(states, table, done); }),
+      std::thread([&] { collect(forces, table, done); }),
+      std::thread([&] { collect(commands, table, done); })};
+
+  std::uint64_t reported = 0;  // PROGRESS printed up to here
+  std::uint64_t counted = 0;   // samples counted on pgpc/status
+  std::chrono::steady_clock::time_point drain_until{};
+  while (!dds::stop_requested()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const SampleTable::Progress p = table.progress();
+    if (p.samples > 0) node.running();
+    while (counted < p.samples) node.status().count_sample(counted++);
+    if (p.samples >= reported + kProgressEvery) {
+      reported = p.samples - p.samples % kProgressEvery;
+      say("PROGRESS %llu %llu %.9g", static_cast<ull>(p.samples), static_cast<ull>(K),
+          p.max_error_m);
+    }
+    if (!node.clock_stopped()) continue;
+    if (drain_until == std::chrono::steady_clock::time_point{}) {
+      drain_until = std::chrono::steady_clock::now() + kDrainGrace;
+    }
+    if (table.complete(table.states()) || std::chrono::steady_clock::now() >= drain_until) break;
+  }
+  done.store(true);
+  for (std::thread& t : threads) t.join();
+
+  std::uint64_t incomplete = 0;
+  const std::uint64_t count = table.states();
+  const RunLog log = table.rows(count, setup.deploy.Ts, incomplete);
+  const RunSummary summary = log.summarize();
+  log.write_csv(out_dir + "/log.csv");
+  RunLog::write_summary_json(out_dir + "/summary.json", run_info(setup), summary);
+  if (incomplete > 0) {
+    dds::log_warn("%llu of %llu rows lack a part (marked \"missing\")",
+                  static_cast<ull>(incomplete), static_cast<ull>(count));
+  }
+  node.stat("rows", static_cast<double>(count));
+  node.stat("incomplete_rows", static_cast<double>(incomplete));
+  node.stat("ignored_messages", static_cast<double>(table.ignored()));
+  say("PROGRESS %llu %llu %.9g", static_cast<ull>(count), static_cast<ull>(K),
+      summary.max_tracking_error_m);
+  say("DONE %llu", static_cast<ull>(count));
+  return node::kExitOk;
+}
+
+}  // namespace
+}  // namespace pgpc
+
+int main(int argc, char** argv) {
+  return pgpc::node::run({"recorder", "Records the loop: writes OUT/log.csv and OUT/summary.json "
+                                      "as gpc_offline does.",
+                          /*has_config=*/false, /*realtime_priority=*/false},
+                         argc, argv, pgpc::run_recorder);
+}

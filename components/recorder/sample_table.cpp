@@ -1,0 +1,163 @@
+#include "sample_table.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "control/drive_allocation.hpp"
+#include "control/path_controller.hpp"
+#include "dds/node_message.hpp"
+
+namespace pgpc {
+namespace {
+
+constexpr auto kLastControllerStatus = static_cast<std::uint32_t>(ControllerStatus::kBadInput);
+constexpr auto kLastAllocationStatus = static_cast<std::uint32_t>(AllocationStatus::kNonFinite);
+
+Eigen::VectorXd not_a_number(int size) {
+  return Eigen::VectorXd::Constant(size, std::numeric_limits<double>::quiet_NaN());
+}
+
+const char* controller_status_text(std::uint32_t v) {
+  return v <= kLastControllerStatus ? to_string(static_cast<ControllerStatus>(v)) : "unknown";
+}
+
+const char* allocation_status_text(std::uint32_t v) {
+  if (v == kAllocationSkipped) return "skipped";
+  return v <= kLastAllocationStatus ? to_string(static_cast<AllocationStatus>(v)) : "unknown";
+}
+
+}  // namespace
+
+SampleTable::SampleTable(int n, int m, std::uint64_t K)
+    : n_(n), m_(m), entries_(static_cast<std::size_t>(K)) {}
+
+SampleTable::Entry* SampleTable::entry(std::uint64_t k) {
+  if (k >= entries_.size()) return nullptr;
+  return &entries_[static_cast<std::size_t>(k)];
+}
+
+void SampleTable::put(const ReferenceWindow& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Entry* e = entry(message.sample());
+  if (e == nullptr || e->has_reference || message.pose().size() != static_cast<std::size_t>(n_)) {
+    // Window K (after the last sample) is published but belongs to no row.
+    if (message.sample() != entries_.size()) ++ignored_;
+    return;
+  }
+  e->reference = node::as_vector(message.pose());
+  e->has_reference = true;
+}
+
+void SampleTable::put(const DriveState& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Entry* e = entry(message.sample());
+  if (e == nullptr || e->has_state ||
+      (!message.true_pose().empty() && message.true_pose().size() != static_cast<std::size_t>(n_))) {
+    ++ignored_;
+    return;
+  }
+  e->true_pose = node::as_vector(message.true_pose());
+  e->has_state = true;
+}
+
+void SampleTable::put(const GeneralizedForce& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Entry* e = entry(message.sample());
+  if (e == nullptr || e->has_force) {
+    ++ignored_;
+    return;
+  }
+  e->estimate = node::as_vector(message.pose_estimate());
+  e->sqrt_j = message.sqrt_j();
+  e->controller_status = message.solver_status();
+  e->has_force = true;
+}
+
+void SampleTable::put(const DriveCommand& message) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Entry* e = entry(message.sample());
+  if (e == nullptr || e->has_command || message.torque().size() != static_cast<std::size_t>(m_)) {
+    ++ignored_;
+    return;
+  }
+  e->torque = node::as_vector(message.torque());
+  e->fm = node::as_vector(message.fm());
+  e->allocation_status = message.allocation_status();
+  e->has_command = true;
+}
+
+std::uint64_t SampleTable::states() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::uint64_t count = 0;
+  while (count < entries_.size() && entries_[count].has_state) ++count;
+  return count;
+}
+
+bool SampleTable::complete(std::uint64_t count) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (std::uint64_t k = 0; k < count && k < entries_.size(); ++k) {
+    const Entry& e = entries_[k];
+    if (!e.has_reference || !e.has_state || !e.has_force || !e.has_command) return false;
+  }
+  return true;
+}
+
+SampleTable::Progress SampleTable::progress() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  while (progress_.samples < entries_.size()) {
+    const Entry& e = entries_[progress_.samples];
+    if (!e.has_reference || !e.has_state) break;
+    if (e.true_pose.size() >= 2) {
+      const double error = (e.true_pose.head<2>() - e.reference.head<2>()).norm();
+      progress_.max_error_m = std::max(progress_.max_error_m, error);
+    }
+    ++progress_.samples;
+  }
+  return progress_;
+}
+
+RunLog SampleTable::rows(std::uint64_t count, double Ts, std::uint64_t& incomplete) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  RunLog log;
+  count = std::min<std::uint64_t>(count, entries_.size());
+  log.reserve(static_cast<std::size_t>(count));
+  incomplete = 0;
+  Eigen::VectorXd held = Eigen::VectorXd::Zero(m_);
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const Entry& e = entries_[k];
+    LogRow row;
+    row.k = static_cast<long long>(k);
+    row.t = static_cast<double>(k) * Ts;
+    row.reference = e.has_reference ? e.reference : not_a_number(n_);
+    if (e.has_reference && e.has_state) row.true_pose = e.true_pose;
+    if (e.has_force) {
+      row.estimate = e.estimate;
+      row.sqrt_J = e.sqrt_j;
+      row.controller_status = controller_status_text(e.controller_status);
+    } else {
+      row.estimate = not_a_number(n_);
+      row.sqrt_J = std::numeric_limits<double>::quiet_NaN();
+      row.controller_status = "missing";
+    }
+    if (e.has_command) {
+      row.FM = e.fm;
+      row.torque = e.torque;
+      row.allocation_status = allocation_status_text(e.allocation_status);
+    } else {
+      row.FM = not_a_number(n_);
+      row.torque = held;  // what the plant applies when a command misses its sample
+      row.allocation_status = "missing";
+    }
+    held = row.torque;
+    if (!e.has_reference || !e.has_state || !e.has_force || !e.has_command) ++incomplete;
+    log.add(std::move(row));
+  }
+  return log;
+}
+
+std::uint64_t SampleTable::ignored() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return ignored_;
+}
+
+}  // namespace pgpc

@@ -1,0 +1,104 @@
+// trajectory_planner: the planned trajectory (core/trajectory/trajectory.hpp) as the
+// controller's preview windows, one per sample, as a DDS process.
+//
+// Ports:
+//   in   pgpc/drive_state  DriveState       sample k (only k is used; q1/dq1 are checked)
+//   out  pgpc/reference    ReferenceWindow  window j: w(j+1..j+N) = preview_window(j, N)
+//                                           [m, m, rad] (N n values, pose-major); pose,
+//                                           velocity, acceleration = the reference at sample j;
+//                                           last = (j >= K - 1)
+//   out  pgpc/status       ComponentStatus
+//
+// On DriveState k it makes sure windows k and k+1 are published, so from the second sample on
+// the controller finds its window waiting. The horizon N is the controller's (its config file,
+// processes.gpc_controller.config).
+//
+//   trajectory_planner --deploy FILE [--config FILE] [--domain N] [--out DIR]
+
+#include <cstdint>
+
+#include "control/controller_config.hpp"
+#include "dds/node.hpp"
+#include "dds/node_message.hpp"
+#include "robot/robot_config.hpp"
+#include "trajectory/trajectory.hpp"
+#include "trajectory/trajectory_config.hpp"
+
+namespace pgpc {
+namespace {
+
+using dds::TakeResult;
+using dds::WaitResult;
+using node::valid_sequence;
+using ull = unsigned long long;
+
+int run_planner(node::Node& node) {
+  const DeployConfig& deploy = node.deploy();
+  const RobotModel model(load_robot_description(deploy.robot));
+  const int n = model.dof(), m = model.arm_count();
+  const Trajectory trajectory = Trajectory::plan(
+      load_trajectory_config(node.config_file(deploy.trajectory), n), model, deploy.Ts);
+  const int N = load_controller_config(deploy.controller, model).gpc.law.horizon;
+  const auto K = static_cast<std::uint64_t>(trajectory.sample_count());
+
+  node.start_dds();
+  dds::Reader<DriveState> states(node.participant());
+  dds::Writer<ReferenceWindow> windows(
+      node.participant(), node.lockstep() ? "pgpc_reference_lockstep_writer"
+                                          : dds::TopicTraits<ReferenceWindow>::kWriterProfile);
+  DriveState state = dds::make_sample<DriveState>();
+  ReferenceWindow window = dds::make_sample<ReferenceWindow>();
+  window.dof(static_cast<std::uint32_t>(n));
+  window.horizon(static_cast<std::uint32_t>(N));
+  window.w().resize(static_cast<std::size_t>(N * n));
+  Eigen::Map<Eigen::VectorXd> w(window.w().data(), N * n);
+
+  node.wait_for_peers(states, 1);   // the plant
+  node.wait_for_peers(windows, 2);  // the controller and the recorder
+  node.ready();
+
+  const auto publish_window = [&](std::uint64_t j) {
+    const int ji = static_cast<int>(j);
+    window.sample(j);
+    trajectory.preview_window(ji, N, w);
+    node::assign(window.pose(), trajectory.pose(ji));
+    node::assign(window.velocity(), trajectory.velocity(ji));
+    node::assign(window.acceleration(), trajectory.acceleration(ji));
+    window.last(j + 1 >= K);
+    window.stamp_ns(dds::monotonic_ns());
+    node.publish(windows, window);
+  };
+
+  std::uint64_t next_state = 0;   // states below this are stale
+  std::uint64_t next_window = 0;  // the first window not yet published
+  while (!dds::stop_requested()) {
+    const WaitResult waited = states.wait(node::kPoll);
+    if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
+    if (waited != WaitResult::kReady) continue;
+    while (states.take(state) == TakeResult::kSample) {
+      const std::uint64_t k = state.sample();
+      if (k < next_state || k > K || !valid_sequence(state.q1(), m) ||
+          !valid_sequence(state.dq1(), m)) {
+        node.drop("DriveState %llu: stale, beyond the trajectory, or q1/dq1 not %d finite "
+                  "values", static_cast<ull>(k), m);
+        continue;
+      }
+      node.running();
+      if (next_window < k) next_window = k;  // realtime: a skipped sample needs no window
+      while (next_window <= k + 1 && !dds::stop_requested()) publish_window(next_window++);
+      node.status().count_sample(k);
+      next_state = k + 1;
+    }
+  }
+  node.flush(windows);
+  return node::kExitOk;
+}
+
+}  // namespace
+}  // namespace pgpc
+
+int main(int argc, char** argv) {
+  return pgpc::node::run({"trajectory_planner", "The trajectory planner: DriveState k in, "
+                                                "ReferenceWindow k and k+1 out."},
+                         argc, argv, pgpc::run_planner);
+}
