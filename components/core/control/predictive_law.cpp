@@ -40,8 +40,10 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
   nu_all_ = settings.horizon * inputs;
   H_.setZero(nu_all_, nu_all_);
   rhs_.setZero(nu_all_);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(nu_all_);
-  eig_ = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(nu_all_);
+  // Factorising the identity once sizes every internal workspace (compute() then never allocates).
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(nu_all_, nu_all_);
+  llt_.compute(identity);
+  eig_.compute(identity);
   eig_tmp_.setZero(nu_all_);
   const int rows = ny_ + (s_.lambda > 0.0 ? nu_all_ : 0) + (s_.smoothing > 0.0 ? nu_all_ : 0);
   stacked_.setZero(std::max(rows, nu_all_), nu_all_ + 1);

@@ -1,0 +1,221 @@
+#!/usr/bin/python3
+"""Reproduce the paper's figures end to end over DDS and write results/report/REPORT.md.
+
+    deploy/run report            (builds first)
+    deploy/report.py [--bin build/bin] [--out results/report] [--domain 60] [--no-plots]
+
+Runs, each as the four DDS processes plus the recorder, started by deploy/launch:
+  fig3a  lockstep, ideal plant, lambda = 1e-12              (paper: max error 1 um)
+  fig3b  lockstep, ideal plant, + antibacklash              (paper: every drive keeps its sign)
+  fig4   lockstep, ideal plant, smoothing, lambda = 5e-8    (paper: max error 2.02 mm)
+  fig5   realtime, with_drives plant, lambda = 1e-10, slow  (paper: higher errors than simulated)
+  fig5_ideal  the same settings on the ideal plant in lockstep (the simulated counterpart)
+plus two comparisons made with gpc_offline: the classical vs square-root law on the Fig. 3a run
+(max difference of u, time per solve) and the direct vs two-step design.
+Exit code 0 when every run completed and the paper's relations hold; 1 otherwise.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# name, deploy file, title, what the paper reports
+RUNS = [
+    ("fig3a", "deploy/sim.yaml", "Fig. 3a: four actuators unlimited", "max error 1 um"),
+    ("fig3b", "deploy/paper/fig3b.yaml", "Fig. 3b: antibacklash", "max error 1 um, no sign change"),
+    ("fig4", "deploy/paper/fig4.yaml", "Fig. 4: smoothing", "max error 2.02 mm"),
+    ("fig5", "deploy/paper/fig5.yaml", "Fig. 5/6: real-time run with drives and gears",
+     "errors higher than in simulation"),
+    ("fig5_ideal", "deploy/paper/fig5_ideal.yaml", "Fig. 5 settings on the ideal plant",
+     "(the simulated counterpart of Fig. 6)"),
+]
+
+
+def run(cmd, **kw):
+    print("report: " + " ".join(cmd), file=sys.stderr, flush=True)
+    return subprocess.run(cmd, cwd=ROOT, **kw)
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def fmt_len(m):
+    if m is None:
+        return "-"
+    if m >= 1e-3:
+        return "%.3g mm" % (m * 1e3)
+    if m >= 1e-6:
+        return "%.3g um" % (m * 1e6)
+    return "%.3g nm" % (m * 1e9)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--bin", default=os.path.join(ROOT, "build", "bin"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "results", "report"))
+    ap.add_argument("--domain", type=int, default=60, help="first DDS domain id (one per run)")
+    ap.add_argument("--no-plots", action="store_true")
+    args = ap.parse_args()
+    out = os.path.abspath(args.out)
+    os.makedirs(out, exist_ok=True)
+    launcher = os.path.join(ROOT, "deploy", "launch")
+
+    summaries, runs_ok, failures = {}, {}, []
+    for i, (name, deploy, _, _) in enumerate(RUNS):
+        rdir = os.path.join(out, name)
+        r = run(["/usr/bin/python3", launcher, deploy, "--bin", args.bin,
+                 "--out", rdir, "--domain", str(args.domain + i), "--no-progress"])
+        runs_ok[name] = r.returncode == 0
+        if r.returncode != 0:
+            failures.append("%s: the launcher exited %d (see %s)" % (name, r.returncode, rdir))
+            continue
+        summaries[name] = load(os.path.join(rdir, "summary.json"))
+        if os.path.exists(os.path.join(rdir, "run.json")):
+            summaries[name]["_run"] = load(os.path.join(rdir, "run.json"))
+        if not args.no_plots:
+            run(["/usr/bin/python3", os.path.join(ROOT, "deploy", "plot.py"), rdir, "--format", "png,svg"],
+                stdout=subprocess.DEVNULL)
+
+    # Comparisons made offline (no DDS needed): both laws on the Fig. 3a run; direct design.
+    laws_dir = os.path.join(out, "laws_fig3a")
+    run([os.path.join(args.bin, "gpc_offline"), "--deploy", "deploy/sim.yaml", "--out", laws_dir,
+         "--quiet", "--compare-laws"], stdout=subprocess.DEVNULL)
+    laws = load(os.path.join(laws_dir, "law_comparison.json")) if os.path.exists(
+        os.path.join(laws_dir, "law_comparison.json")) else None
+    direct_dir = os.path.join(out, "direct")
+    run([os.path.join(args.bin, "gpc_offline"), "--deploy", "deploy/paper/direct.yaml", "--out",
+         direct_dir, "--quiet", "--compare-laws"], stdout=subprocess.DEVNULL)
+    direct = load(os.path.join(direct_dir, "summary.json")) if os.path.exists(
+        os.path.join(direct_dir, "summary.json")) else None
+    direct_laws = load(os.path.join(direct_dir, "law_comparison.json")) if os.path.exists(
+        os.path.join(direct_dir, "law_comparison.json")) else None
+
+    # The paper's relations.
+    checks = []
+
+    def check(text, ok):
+        checks.append((text, bool(ok)))
+
+    s = summaries
+    if "fig3b" in s:
+        check("antibacklash (Fig. 3b) has zero torque sign changes", s["fig3b"]["torque_sign_changes"] == 0)
+    if "fig3a" in s and "fig4" in s:
+        check("smoothing (Fig. 4) has a smaller max torque increment than Fig. 3a",
+              s["fig4"]["max_abs_torque_increment_Nm"] < s["fig3a"]["max_abs_torque_increment_Nm"])
+        check("smoothing (Fig. 4) has a larger max tracking error than Fig. 3a",
+              s["fig4"]["max_tracking_error_m"] > s["fig3a"]["max_tracking_error_m"])
+    if "fig5" in s and "fig5_ideal" in s:
+        check("the with-drives run (Fig. 5/6) has a larger error than the ideal one",
+              s["fig5"]["max_tracking_error_m"] > s["fig5_ideal"]["max_tracking_error_m"])
+    if "fig3a" in s:
+        check("Fig. 3a tracks within 10 um (the paper: 1 um)", s["fig3a"]["max_tracking_error_m"] <= 10e-6)
+    for f in failures:
+        check(f, False)
+
+    lines = ["# Reproducing the paper's figures", "",
+             "Generated by `deploy/run report` (`deploy/report.py`). Every run is the four DDS processes "
+             "(trajectory planner, GPC controller, drive allocator, plant simulator) plus the recorder, "
+             "started by `deploy/launch`; lockstep unless marked realtime. Robot `planar_4rrr` "
+             "(illustrative dimensions: the paper publishes none), Ts = 0.01 s, N = 10.", ""]
+    lines += ["## Summary", "",
+              "| run | settings | max error | RMS error | max torque | max torque increment | "
+              "sign changes per drive | the paper |",
+              "|---|---|---|---|---|---|---|---|"]
+    for name, deploy, title, paper in RUNS:
+        if name not in s:
+            lines.append("| %s | %s | failed | | | | | %s |" % (name, title, paper))
+            continue
+        x = s[name]
+        settings = "%s, lambda = %g, smoothing = %g, %s, %s plant%s" % (
+            x["design"], x["lambda"], x["smoothing"], x["timing"], x["plant"],
+            ", antibacklash" if x["antibacklash"] else "")
+        lines.append("| %s | %s | %s | %s | %.3g N m | %.3g N m | %s | %s |" % (
+            name, settings, fmt_len(x["max_tracking_error_m"]), fmt_len(x["rms_tracking_error_m"]),
+            x["max_abs_torque_Nm"], x["max_abs_torque_increment_Nm"],
+            " / ".join(str(v) for v in x["torque_sign_changes_per_drive"]), paper))
+    lines += ["", "## The paper's relations", ""]
+    for text, ok in checks:
+        lines.append("- [%s] %s" % ("x" if ok else " ", text))
+
+    lines += ["", "## Classical (11) vs square-root (13)-(16) law", ""]
+    if laws:
+        lines += ["On the Fig. 3a run (lambda = 1e-12), every sample's problem solved by both laws "
+                  "(`gpc_offline --compare-laws`):", "",
+                  "| design | max relative difference of u | median | max cond(G^T G + lambda I) | "
+                  "classical per solve | square root per solve |", "|---|---|---|---|---|---|",
+                  "| two-step | %.3g | %.3g | %.3g | %.1f us | %.1f us |" % (
+                      laws["max_relative_difference"], laws["median_relative_difference"],
+                      laws["max_condition"], laws["classical_p50_us"], laws["square_root_p50_us"])]
+        if direct_laws:
+            lines.append("| direct | %.3g | %.3g | %.3g | %.1f us | %.1f us |" % (
+                direct_laws["max_relative_difference"], direct_laws["median_relative_difference"],
+                direct_laws["max_condition"], direct_laws["classical_p50_us"],
+                direct_laws["square_root_p50_us"]))
+        lines += ["", "The normal equations of (11) square the condition number: with cond ~ 1e11 "
+                  "the classical u keeps only about 16 - 11 = 5 to 8 correct digits, which is the "
+                  "paper's argument for the square root. In this implementation the square-root "
+                  "solve is slower than the Cholesky one (a dense Householder QR of the stacked "
+                  "(2 N n) x (N n) system against a Cholesky of the (N n) x (N n) normal matrix); "
+                  "the paper's claim of fewer operations rests on a structured implementation."]
+    lines += ["", "## Direct (section 3) vs two-step (section 4) design", ""]
+    if direct and "fig3a" in s:
+        a = s["fig3a"]
+        lines += ["| design | max error | RMS error | max torque | max torque increment | sign changes |",
+                  "|---|---|---|---|---|---|",
+                  "| two-step (FM, then (17)) | %s | %s | %.3g N m | %.3g N m | %d |" % (
+                      fmt_len(a["max_tracking_error_m"]), fmt_len(a["rms_tracking_error_m"]),
+                      a["max_abs_torque_Nm"], a["max_abs_torque_increment_Nm"], a["torque_sign_changes"]),
+                  "| direct (drive torques) | %s | %s | %.3g N m | %.3g N m | %d |" % (
+                      fmt_len(direct["max_tracking_error_m"]), fmt_len(direct["rms_tracking_error_m"]),
+                      direct["max_abs_torque_Nm"], direct["max_abs_torque_increment_Nm"],
+                      direct["torque_sign_changes"]),
+                  "", "Both at lambda = 1e-12, N = 10, on the ideal plant (the direct run offline)."]
+
+    lines += ["", "## Where the numbers differ from the paper, and why", "",
+              "- Robot and trajectory: the paper publishes neither its robot's dimensions and masses "
+              "nor its trajectory. Ours are illustrative (0.2 m links, 0.5 kg platform, 5.7 s path "
+              "within +-25 mm and +-0.15 rad), so absolute errors and torques differ; the relations "
+              "between the runs are what carries over.",
+              "- Fig. 3: the ideal plant integrates the same physics the controller linearises, so "
+              "the errors are well below the paper's 1 um (they come from linearising over one "
+              "sample and from lambda).",
+              "- Fig. 4: the error from smoothing depends on the input scale (lambda |u|^2 with u in "
+              "newtons): with our lighter robot and slower path the torques are about 0.05 N m, so "
+              "the same lambda = 5e-8 costs micrometres, not the paper's 2.02 mm.",
+              "- Fig. 5/6: on the with_drives plant (1 mrad gear play, motor-side encoders, "
+              "friction, quantisation, noise) the plain lambda = 1e-10 law limit-cycles in the gear "
+              "play; the shipped fig5 tuning keeps the antibacklash preload and a small increment "
+              "penalty (config/controllers/fig5.yaml says why), which is the paper's own remedy "
+              "for backlash. Its errors are larger than the ideal run's, as the paper reports."]
+    lines += ["", "## Figures", ""]
+    for name, deploy, title, paper in RUNS:
+        idx = os.path.join(out, name, "plots", "index.md")
+        if not os.path.exists(idx):
+            continue
+        lines += ["### %s (%s)" % (title, name), ""]
+        for fig in ("path", "tracking_error", "torques", "generalized_forces", "sqrt_j", "latency",
+                    "kinematics"):
+            png = os.path.join(name, "plots", fig + ".png")
+            if os.path.exists(os.path.join(out, png)):
+                lines.append("![%s %s](%s)" % (name, fig, png))
+        lines.append("")
+    with open(os.path.join(out, "REPORT.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    with open(os.path.join(out, "checks.json"), "w") as f:
+        json.dump({"checks": [{"check": t, "ok": ok} for t, ok in checks],
+                   "runs_ok": runs_ok}, f, indent=2)
+    bad = [t for t, ok in checks if not ok]
+    print("report: wrote %s/REPORT.md; %d of %d relations hold" % (out, len(checks) - len(bad), len(checks)))
+    for t in bad:
+        print("report: NOT HOLDING: " + t, file=sys.stderr)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
