@@ -92,7 +92,9 @@ class PlantProcess {
     node_.running();
     dds::log_info("%s: %llu samples, Ts = %g s", to_string(setup_.deploy.timing),
                   static_cast<ull>(K_), setup_.deploy.Ts);
+    const std::int64_t loop_start = dds::monotonic_ns();
     const bool completed = lockstep ? run_lockstep() : run_realtime();
+    loop_wall_s_ = static_cast<double>(dds::monotonic_ns() - loop_start) * 1e-9;
     node_.flush(*states_);
     report();
     if (watchdog_tripped_) return node::kExitFault;  // FAULT stays on pgpc/status
@@ -167,13 +169,23 @@ class PlantProcess {
   bool run_realtime() {
     const std::int64_t Ts = node_.sample_period().count();
     const std::int64_t timeout = node_.command_timeout().count();
-    const std::int64_t t0 = dds::monotonic_ns() + 2 * Ts;
+    std::int64_t t0 = dds::monotonic_ns() + 2 * Ts;
     last_command_ns_ = t0;
     for (std::uint64_t k = 0; k < K_; ++k) {
-      const std::int64_t t_k = t0 + static_cast<std::int64_t>(k) * Ts;
+      std::int64_t t_k = t0 + static_cast<std::int64_t>(k) * Ts;
       if (!sleep_until(t_k)) return false;
       const std::int64_t woke = dds::monotonic_ns();
       wake_late_us_.push_back(static_cast<double>(woke - t_k) * 1e-3);
+      if (woke - t_k > Ts) {
+        // The simulator itself lost real time (it woke more than a period late: the host
+        // stalled it). Simulated time stood still meanwhile, so the schedule is re-anchored
+        // instead of racing through the missed periods, and the controller gets a fresh
+        // command window: its silence during our stall is not its fault. Counted apart.
+        ++overruns_;
+        t0 += woke - t_k;
+        t_k = woke;
+        last_command_ns_ = std::max(last_command_ns_, woke);
+      }
       const std::int64_t published = publish_state(k);
       publish_us_.push_back(static_cast<double>(dds::monotonic_ns() - woke) * 1e-3);
       bool got = false;
@@ -214,6 +226,9 @@ class PlantProcess {
       node_.stat("plant_step", node::percentiles(step_us_));
     }
     node_.stat("stale_commands", static_cast<double>(stale_));
+    node_.stat("loop_wall_s", loop_wall_s_);
+    node_.stat("samples_per_s", loop_wall_s_ > 0 ? static_cast<double>(K_) / loop_wall_s_ : 0.0);
+    if (!node_.lockstep()) node_.stat("simulator_overruns", static_cast<double>(overruns_));
     node_.stat("watchdog_tripped", watchdog_tripped_ ? 1.0 : 0.0);
     if (watchdog_tripped_) {
       node_.stat("watchdog_after_s", watchdog_after_s_);
@@ -239,6 +254,8 @@ class PlantProcess {
   std::vector<double> publish_us_;    // realtime: measure + write of DriveState k
   std::vector<double> step_us_;       // realtime: PlantSimulator::step
   std::uint64_t stale_ = 0;
+  std::uint64_t overruns_ = 0;  // realtime: periods the simulator itself woke > Ts late
+  double loop_wall_s_ = 0.0;    // first sample to last
   std::int64_t last_command_ns_ = 0;
   std::uint64_t last_command_sample_ = 0;
   bool watchdog_tripped_ = false;

@@ -9,7 +9,8 @@ deploy/sim.yaml (Fig. 3a, planar_4rrr, ideal plant):
   - realtime, Ts = 1 ms, the default trajectory flown twice (11,401 samples, so that deadline
     misses per 10,000 samples are counted over more than 10,000 samples);
   - lockstep, Ts = 10 ms, the default trajectory: how fast the loop runs when nothing waits
-    for the clock.
+    for the clock;
+each --repeat times (default 3), one round after the other.
 and reports, per run: loop latency p50/p99/max ("state k published" -> "command k received",
 the plant's figures from run.json), deadline misses per 10,000 samples, the CPU time of every
 process (utime + stime from /proc/<pid>/stat, sampled every 50 ms while it runs), and for the
@@ -228,7 +229,9 @@ def measure(label, bin_dir, deploy, out_dir, domain, Ts):
             name: round(1e6 * sampler.cpu[name] / samples, 1) if name in sampler.cpu and
             samples else None for name in NAMES},
     }
-    if run.get("timing") == "lockstep" and loop_s > 0 and samples:
+    result["timing"] = result["timing"] or ("lockstep" if label.startswith("lockstep")
+                                            else "realtime")
+    if result["timing"] == "lockstep" and loop_s > 0 and samples:
         result["lockstep_samples_per_s"] = round(samples / loop_s, 1)
         result["lockstep_ratio_to_real_time"] = round(samples * Ts / loop_s, 2)
     if code != 0:
@@ -243,8 +246,8 @@ def markdown(info, results):
     rows.append("")
     rows.append("| run | samples | latency p50 / p99 / max [us] | deadline misses (per 10k) | "
                 "CPU [% of one core]: recorder / planner / controller / allocator / plant | "
-                "max error [um] | outcome |")
-    rows.append("| --- | ---: | --- | --- | --- | ---: | --- |")
+                "plant woke late, max [ms] | max error [um] | outcome |")
+    rows.append("| --- | ---: | --- | --- | --- | ---: | ---: | --- |")
     for r in results:
         lat = r["loop_latency_us"] or {}
         latency = (f"{lat.get('p50_us', float('nan')):.0f} / {lat.get('p99_us', float('nan')):.0f}"
@@ -259,12 +262,20 @@ def markdown(info, results):
         if r["launcher_exit_code"] == 0:
             outcome = "completed"
         elif r["watchdog_sample"] is not None:
-            outcome = (f"watchdog tripped at sample {r['watchdog_sample']} (zero torque from "
-                       f"there: the error after it is not the controller's)")
+            outcome = f"watchdog tripped at sample {r['watchdog_sample']}"
         else:
             outcome = f"failed: {(r['failure'] or {}).get('process')}"
-        rows.append(f"| {r['label']} | {r['samples']} | {latency} | {misses} | {cpu} | "
+        late = (r.get("plant_wake_late_us") or {}).get("max_us")
+        late = "-" if late is None else f"{late * 1e-3:.1f}"
+        rows.append(f"| {r['label']} | {r['samples']} | {latency} | {misses} | {cpu} | {late} | "
                     f"{'-' if err is None else f'{err * 1e6:.4f}'} | {outcome} |")
+    realtime = [r for r in results if r["timing"] == "realtime"]
+    if realtime:
+        trips = [r["label"] for r in realtime if r["watchdog_sample"] is not None]
+        rows.append("")
+        rows.append(f"Realtime runs whose watchdog tripped: {len(trips)} of {len(realtime)}"
+                    + (f" ({', '.join(trips)}): zero torque from that sample on, so their max "
+                       f"error is the drifting platform's, not the controller's." if trips else "."))
     for r in results:
         if "lockstep_samples_per_s" in r:
             rows.append("")
@@ -286,6 +297,8 @@ def main():
     parser.add_argument("--keep", help="keep the run folders here (default: a temp dir, removed)")
     parser.add_argument("--only", action="append", choices=sorted(DOMAINS),
                         help="run only this one (repeatable)")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="rounds of the runs (default 3: this kind of machine is noisy)")
     args = parser.parse_args()
     for name in NAMES:
         if not os.access(os.path.join(args.bin, name), os.X_OK):
@@ -302,11 +315,13 @@ def main():
             ("lockstep_10ms", write_deploy(tmp, "ls10", 0.01, "lockstep"), 0.01),
         ]
         results = []
-        for label, deploy, Ts in plan:
-            if args.only and label not in args.only:
-                continue
-            out_dir = os.path.join(tmp, label)
-            results.append(measure(label, args.bin, deploy, out_dir, DOMAINS[label], Ts))
+        for round_ in range(1, args.repeat + 1):
+            for label, deploy, Ts in plan:
+                if args.only and label not in args.only:
+                    continue
+                name = label if args.repeat == 1 else f"{label} #{round_}"
+                out_dir = os.path.join(tmp, f"{label}-{round_}")
+                results.append(measure(name, args.bin, deploy, out_dir, DOMAINS[label], Ts))
         info["load_average_at_end"] = [round(x, 2) for x in os.getloadavg()]
     finally:
         if not args.keep:

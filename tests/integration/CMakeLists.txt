@@ -16,3 +16,41 @@ endif()
 gtest_discover_tests(pgpc_dds_tests
   PROPERTIES LABELS integration TIMEOUT 60 ${pgpc_dds_test_environment}
   DISCOVERY_TIMEOUT 60)
+
+# Process-level tests: the real executables (and deploy/launch) as separate processes over
+# loopback DDS, compared with gpc_offline. Domain ids 110-149, one per test case; every test
+# has its own temp dir; nothing a test starts outlives it (support/child_process.hpp).
+add_library(pgpc_process_test_support STATIC
+  support/child_process.cpp support/run_files.cpp support/log_compare.cpp support/system_run.cpp)
+target_include_directories(pgpc_process_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(pgpc_process_test_support PUBLIC pgpc_loop yaml-cpp GTest::gtest)
+target_compile_definitions(pgpc_process_test_support PRIVATE
+  PGPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PGPC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+pgpc_warnings(pgpc_process_test_support)
+
+# Building the tests builds what they run.
+set(pgpc_process_test_programs gpc_offline)
+foreach(program trajectory_planner gpc_controller drive_allocator plant_simulator recorder)
+  if(TARGET ${program})
+    list(APPEND pgpc_process_test_programs ${program})
+  endif()
+endforeach()
+
+# Lockstep runs (deterministic whatever the load): may run in parallel with anything.
+add_executable(pgpc_process_tests
+  lockstep_test.cpp malformed_command_test.cpp bad_config_test.cpp two_hosts_test.cpp)
+# Realtime runs: their timing depends on the CPU being free, so ctest runs them alone.
+add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp)
+foreach(target pgpc_process_tests pgpc_realtime_tests)
+  target_link_libraries(${target} PRIVATE pgpc_process_test_support pgpc_dds GTest::gtest_main)
+  target_compile_definitions(${target} PRIVATE
+    PGPC_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/profiles.xml")
+  add_dependencies(${target} ${pgpc_process_test_programs})
+  pgpc_warnings(${target})
+endforeach()
+gtest_discover_tests(pgpc_process_tests
+  PROPERTIES LABELS integration TIMEOUT 120 ${pgpc_dds_test_environment}
+  DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(pgpc_realtime_tests
+  PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE ${pgpc_dds_test_environment}
+  DISCOVERY_TIMEOUT 60)

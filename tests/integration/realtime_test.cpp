@@ -1,0 +1,77 @@
+// The distributed loop in real time at Ts = 0.01 s (deploy/sim.yaml with timing: realtime):
+// it must track about as well as the lockstep run. Deadline misses and the loop latency are
+// measured and reported, never asserted (STYLE.md: timing is measured, not asserted).
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+#include "child_process.hpp"
+#include "run_files.hpp"
+#include "system_run.hpp"
+
+namespace pgpc::it {
+namespace {
+
+constexpr int kDomain = 113;
+
+TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
+  ASSERT_EQ(missing_binaries(), "") << "not built";
+  TempDir dir("realtime");
+  ProcessSweeper sweeper(dir.path());
+
+  // The lockstep figure: gpc_offline on the unchanged deploy file (the lockstep tests show the
+  // DDS lockstep run equals it).
+  const RunOutcome offline = run_offline(source_path("deploy/sim.yaml"), dir.file("offline"));
+  ASSERT_TRUE(offline.status.ok()) << offline.output;
+  const auto lockstep_error =
+      find_number(load_json(dir.file("offline/summary.json")), "max_tracking_error_m");
+  ASSERT_TRUE(lockstep_error.has_value());
+
+  DeployConfig deploy = load_deploy(source_path("deploy/sim.yaml"));
+  deploy.timing = TimingMode::kRealtime;
+  LaunchOptions options;
+  options.deploy = write_deploy_file(dir.file("realtime.yaml"), deploy, kDomain);
+  options.out_dir = dir.file("run");
+  options.domain = kDomain;
+  const RunOutcome run = run_launcher(options, dir.file("launcher.log"));
+  report_measurement("launcher_wall_s", run.wall_s, "s");
+  ASSERT_FALSE(run.timed_out) << tail_lines(run.output, 40);
+  EXPECT_TRUE(run.status.ok()) << "deploy/launch: " << run.status.describe() << "\n"
+                               << tail_lines(run.output, 40);
+  EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
+
+  const YAML::Node run_json = load_json(dir.file("run/run.json"));
+  ASSERT_TRUE(run_json) << "no or unreadable run/run.json\n" << tail_lines(run.output, 40);
+  const auto error = find_number(find_map(run_json, "summary"), "max_tracking_error_m");
+  const auto samples = find_number(find_map(run_json, "summary"), "samples");
+  ASSERT_TRUE(error.has_value()) << "run.json has no summary.max_tracking_error_m";
+  report_measurement("lockstep_max_tracking_error", *lockstep_error, "m");
+  report_measurement("realtime_max_tracking_error", *error, "m");
+  if (samples) report_measurement("samples", *samples, "");
+
+  // Reported only.
+  const YAML::Node latency = find_map(run_json, "loop_latency");
+  for (const char* key : {"p50_us", "p99_us", "max_us"}) {
+    if (const auto v = find_number(latency, key)) {
+      report_measurement(std::string("loop_latency_") + key, *v, "us");
+    } else {
+      ADD_FAILURE() << "run.json has no loop_latency." << key;
+    }
+  }
+  const auto misses = find_number(run_json, "deadline_misses");
+  if (misses) {
+    report_measurement("deadline_misses", *misses, "");
+  } else {
+    ADD_FAILURE() << "run.json has no deadline_misses";
+  }
+
+  EXPECT_LE(*error, 2.0 * *lockstep_error)
+      << "realtime max tracking error " << *error << " m vs lockstep " << *lockstep_error
+      << " m, with " << misses.value_or(-1.0)
+      << " deadline misses (a missed sample holds the previous command)";
+}
+
+}  // namespace
+}  // namespace pgpc::it

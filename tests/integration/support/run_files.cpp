@@ -1,0 +1,162 @@
+#include "run_files.hpp"
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace pgpc::it {
+
+std::string source_dir() { return PGPC_SOURCE_DIR; }
+std::string bin_dir() { return PGPC_BIN_DIR; }
+std::string source_path(const std::string& relative) { return source_dir() + "/" + relative; }
+
+TempDir::TempDir(const std::string& label) {
+  std::string pattern = "/tmp/pgpc_it." + label + ".XXXXXX";
+  std::vector<char> buffer(pattern.begin(), pattern.end());
+  buffer.push_back('\0');
+  if (mkdtemp(buffer.data()) == nullptr) throw std::runtime_error("mkdtemp " + pattern + " failed");
+  path_ = buffer.data();
+}
+
+TempDir::~TempDir() {
+  if (::testing::Test::HasFailure()) {
+    std::fprintf(stderr, "[  KEPT    ] %s (the test failed: logs and results are there)\n",
+                 path_.c_str());
+    return;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+DeployConfig load_deploy(const std::string& file) { return load_deploy_config(file); }
+
+namespace {
+// A YAML double-quoted scalar.
+std::string quoted(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string number(double value) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  return buffer;
+}
+}  // namespace
+
+std::string write_deploy_file(const std::string& path, const DeployConfig& d, int domain,
+                              const std::string& extra_yaml) {
+  std::ostringstream y;
+  y << "# Written by a process-level integration test from " << d.source << "\n"
+    << "name: " << quoted(d.name) << "\n"
+    << "Ts: " << number(d.Ts) << "\n"
+    << "timing: " << to_string(d.timing) << "\n"
+    << "command_timeout: " << number(d.command_timeout) << "\n"
+    << "robot: " << quoted(d.robot) << "\n"
+    << "dds:\n"
+    << "  domain_id: " << domain << "\n"
+    << "  qos_profiles: " << quoted(d.qos_profiles) << "\n"
+    << "  transport: " << d.transport << "\n"
+    << "processes:\n"
+    << "  trajectory_planner: {config: " << quoted(d.trajectory) << "}\n"
+    << "  gpc_controller: {config: " << quoted(d.controller) << "}\n"
+    << "  drive_allocator: {config: " << quoted(d.allocator) << "}\n"
+    << "  plant: {component: " << d.plant_component << ", config: " << quoted(d.plant) << "}\n"
+    << extra_yaml;
+  write_text_file(path, y.str());
+  return path;
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
+YAML::Node load_json(const std::string& path) {
+  try {
+    if (!std::filesystem::is_regular_file(path)) return YAML::Node();
+    return YAML::LoadFile(path);
+  } catch (const std::exception&) {
+    return YAML::Node();
+  }
+}
+
+std::optional<double> find_number(const YAML::Node& node, const std::string& key) {
+  if (!node) return std::nullopt;
+  if (node.IsMap()) {
+    for (const auto& entry : node) {
+      if (entry.first.as<std::string>() == key && entry.second.IsScalar()) {
+        try {
+          return entry.second.as<double>();
+        } catch (const std::exception&) {
+          return std::nullopt;  // e.g. null
+        }
+      }
+    }
+    for (const auto& entry : node) {
+      if (auto found = find_number(entry.second, key)) return found;
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) {
+      if (auto found = find_number(item, key)) return found;
+    }
+  }
+  return std::nullopt;
+}
+
+YAML::Node find_map(const YAML::Node& node, const std::string& key) {
+  if (!node) return YAML::Node();
+  if (node.IsMap()) {
+    for (const auto& entry : node) {
+      if (entry.first.as<std::string>() == key && entry.second.IsMap()) return entry.second;
+    }
+    for (const auto& entry : node) {
+      YAML::Node found = find_map(entry.second, key);
+      if (found) return found;
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) {
+      YAML::Node found = find_map(item, key);
+      if (found) return found;
+    }
+  }
+  return YAML::Node();
+}
+
+void report_measurement(const std::string& key, double value, const std::string& unit) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.6g", value);
+  ::testing::Test::RecordProperty(key, std::string(buffer) + (unit.empty() ? "" : " " + unit));
+  std::printf("[ MEASURED ] %s = %s %s\n", key.c_str(), buffer, unit.c_str());
+  std::fflush(stdout);
+}
+
+void report_measurement(const std::string& key, const std::string& value) {
+  ::testing::Test::RecordProperty(key, value);
+  std::printf("[ MEASURED ] %s = %s\n", key.c_str(), value.c_str());
+  std::fflush(stdout);
+}
+
+std::string tail_lines(const std::string& text, std::size_t n) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::string out;
+  for (std::size_t i = lines.size() > n ? lines.size() - n : 0; i < lines.size(); ++i) {
+    out += lines[i] + "\n";
+  }
+  return out;
+}
+
+}  // namespace pgpc::it
