@@ -1,5 +1,7 @@
 #include "run_log.hpp"
 
+#include "config/json_text.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -104,20 +106,6 @@ void RunLog::write_csv(const std::string& path) const {
 }
 
 namespace {
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
 template <typename T>
 std::string json_array(const std::vector<T>& v) {
   std::string out = "[";
