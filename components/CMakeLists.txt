@@ -9,7 +9,8 @@ add_subdirectory(drive_emulator)
 if(PGPC_BUILD_DDS)
   # Topic types (generated from idl/ at build time) and the shared DDS glue.
   add_subdirectory(dds)
-  foreach(component trajectory_planner gpc_controller drive_allocator plant_simulator recorder)
+  foreach(component trajectory_planner gpc_controller drive_allocator plant_simulator recorder
+                    hardware_bridge)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/CMakeLists.txt)
       add_subdirectory(${component})
     endif()

@@ -65,6 +65,15 @@ DeployConfig load_deploy_config(const std::string& file) {
     d.plant = path;
     d.plant_component = p.choice("component", {"plant_simulator", "hardware_bridge"},
                                  "plant_simulator");
+    if (p.has("stand_in")) {
+      if (d.plant_component != "hardware_bridge") {
+        p.fail("stand_in", "only a hardware_bridge has a stand-in for the robot");
+      }
+      const ConfigNode s = p.child("stand_in");
+      d.stand_in_component = s.choice("component", {"drive_emulator"}, "drive_emulator");
+      d.stand_in_config = existing_file(s, "config");
+      s.finish();
+    }
     p.finish();
   }
   processes.finish();

@@ -27,6 +27,10 @@ struct DeployConfig {
   std::string allocator;            ///< drive_allocator config
   std::string plant_component = "plant_simulator";  ///< plant_simulator or hardware_bridge
   std::string plant;                ///< plant config
+  /// Optional stand-in for the robot the launcher starts beside a hardware bridge (the drive
+  /// emulator); empty for a real robot or the simulator.
+  std::string stand_in_component;
+  std::string stand_in_config;
 };
 
 /// Strict; throws ConfigError naming the file, key and reason. Paths come back resolved.
