@@ -14,3 +14,23 @@ endif()
 if(PGPC_BUILD_BENCHMARKS)
   add_subdirectory(benchmark)
 endif()
+
+# The paper's figures end to end over DDS (deploy/report.py): every run completes and the
+# relations the paper shows hold (antibacklash: no sign change; smoothing: smaller increments and
+# a larger error; with drives and gears: a larger error than ideal). Exit code 1 otherwise.
+# Serial: one of its runs is realtime. Domains 190-194.
+if(PGPC_BUILD_DDS)
+  find_program(PGPC_SYSTEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  add_test(NAME Report.ReproducesThePapersRelationsOverDds
+           COMMAND ${PGPC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/deploy/report.py
+                   --bin ${CMAKE_BINARY_DIR}/bin --out ${CMAKE_BINARY_DIR}/test-report
+                   --domain 190 --no-plots)
+  set_tests_properties(Report.ReproducesThePapersRelationsOverDds PROPERTIES
+                       LABELS integration RUN_SERIAL TRUE TIMEOUT 300 FIXTURES_SETUP report_runs)
+  # The plotter on one of those runs: every figure written, re-read, axes with units.
+  add_test(NAME Report.PlotsOfARunAreWrittenAndReadable
+           COMMAND ${PGPC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/deploy/plot.py
+                   ${CMAKE_BINARY_DIR}/test-report/fig3b --check)
+  set_tests_properties(Report.PlotsOfARunAreWrittenAndReadable PROPERTIES
+                       LABELS integration TIMEOUT 120 FIXTURES_REQUIRED report_runs)
+endif()
