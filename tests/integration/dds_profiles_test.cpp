@@ -132,7 +132,9 @@ TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastOne) {
     EXPECT_EQ(w.endpoint().history_memory_policy,
               eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
     EXPECT_EQ(w.resource_limits().max_samples, 4);
-    EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod, eprosima::fastrtps::Duration_t(0.05));
+    // A lost datagram is repaired within one sample: 2 ms heartbeat, NACKs answered at once.
+    EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod, eprosima::fastrtps::Duration_t(0.002));
+    EXPECT_EQ(w.reliable_writer_qos().times.nackResponseDelay, eprosima::fastrtps::Duration_t(0.0));
 
     const fdds::DataReaderQos r = reader_qos("pgpc_" + topic + "_reader");
     EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
