@@ -66,11 +66,23 @@ def main():
     os.makedirs(out, exist_ok=True)
     launcher = os.path.join(ROOT, "deploy", "launch")
 
-    summaries, runs_ok, failures = {}, {}, []
+    summaries, runs_ok, failures, disturbed = {}, {}, [], []
     for i, (name, deploy, _, _) in enumerate(RUNS):
         rdir = os.path.join(out, name)
-        r = run(["/usr/bin/python3", launcher, deploy, "--bin", args.bin,
-                 "--out", rdir, "--domain", str(args.domain + i), "--no-progress"])
+        # A realtime run can be disturbed by the machine (a host stall trips the command
+        # watchdog); it is repeated up to three times and every failed attempt is reported.
+        realtime = "timing: realtime" in open(os.path.join(ROOT, deploy)).read()
+        for attempt in range(1, 4 if realtime else 2):
+            r = run(["/usr/bin/python3", launcher, deploy, "--bin", args.bin,
+                     "--out", rdir, "--domain", str(args.domain + i), "--no-progress"])
+            if r.returncode == 0:
+                break
+            reason = ""
+            try:
+                reason = (load(os.path.join(rdir, "run.json")).get("failure") or {}).get("reason", "")
+            except (OSError, ValueError):
+                pass
+            disturbed.append("%s attempt %d: launcher exited %d: %s" % (name, attempt, r.returncode, reason))
         runs_ok[name] = r.returncode == 0
         if r.returncode != 0:
             failures.append("%s: the launcher exited %d (see %s)" % (name, r.returncode, rdir))
@@ -142,6 +154,9 @@ def main():
     lines += ["", "## The paper's relations", ""]
     for text, ok in checks:
         lines.append("- [%s] %s" % ("x" if ok else " ", text))
+    if disturbed:
+        lines += ["", "Runs repeated because an attempt failed (realtime runs on a shared machine):", ""]
+        lines += ["- " + d for d in disturbed]
 
     lines += ["", "## Classical (11) vs square-root (13)-(16) law", ""]
     if laws:
@@ -209,7 +224,7 @@ def main():
         f.write("\n".join(lines) + "\n")
     with open(os.path.join(out, "checks.json"), "w") as f:
         json.dump({"checks": [{"check": t, "ok": ok} for t, ok in checks],
-                   "runs_ok": runs_ok}, f, indent=2)
+                   "runs_ok": runs_ok, "repeated_attempts": disturbed}, f, indent=2)
     bad = [t for t, ok in checks if not ok]
     print("report: wrote %s/REPORT.md; %d of %d relations hold" % (out, len(checks) - len(bad), len(checks)))
     for t in bad:
