@@ -189,15 +189,20 @@ class PlantProcess {
       const std::int64_t published = publish_state(k);
       publish_us_.push_back(static_cast<double>(dds::monotonic_ns() - woke) * 1e-3);
       bool got = false;
-      for (std::int64_t now = dds::monotonic_ns(); !got && now < t_k + Ts;
-           now = dds::monotonic_ns()) {
-        const WaitResult waited = commands_->wait(std::chrono::nanoseconds(t_k + Ts - now));
+      for (std::int64_t now = dds::monotonic_ns(); !got; now = dds::monotonic_ns()) {
+        // Wait for command k until the end of the period, or until the command watchdog
+        // expires, whichever is first: the safe state starts when command_timeout runs out,
+        // not at the next sample boundary.
+        std::int64_t until = t_k + Ts;
+        if (!watchdog_tripped_) until = std::min(until, last_command_ns_ + timeout);
+        if (now >= until) break;
+        const WaitResult waited = commands_->wait(std::chrono::nanoseconds(until - now));
         if (waited == WaitResult::kStopped) return false;
         if (waited == WaitResult::kReady) got = take_command(k, published);
       }
       if (!got) node_.status().count_deadline_miss();  // the last command is held
       const std::int64_t silent = dds::monotonic_ns() - last_command_ns_;
-      if (!watchdog_tripped_ && silent > timeout) trip_watchdog(k, silent);
+      if (!watchdog_tripped_ && silent >= timeout) trip_watchdog(k, silent);
       const std::int64_t before_step = dds::monotonic_ns();
       plant_.step(watchdog_tripped_ ? zero_ : torque_);
       step_us_.push_back(static_cast<double>(dds::monotonic_ns() - before_step) * 1e-3);
