@@ -74,7 +74,8 @@ def main():
         realtime = "timing: realtime" in open(os.path.join(ROOT, deploy)).read()
         for attempt in range(1, 4 if realtime else 2):
             r = run(["/usr/bin/python3", launcher, deploy, "--bin", args.bin,
-                     "--out", rdir, "--domain", str(args.domain + i), "--no-progress"])
+                     "--out", rdir, "--domain", str(args.domain + i), "--no-progress",
+                     "--no-plots"])
             if r.returncode == 0:
                 break
             reason = ""

@@ -1,5 +1,6 @@
 # The simulated closed loop: four processes over DDS, the plant simulator as the robot.
-# Paths are relative to this file. deploy/hardware.yaml differs only in the `plant` entry.
+# Paths are relative to this file. deploy/hardware.yaml differs in the `plant` entry (the
+# hardware bridge and its stand-in), `timing: realtime` and the fig5 tuning (it says why).
 name: sim
 Ts: 0.01                 # sample period [s]
 timing: lockstep         # lockstep (deterministic, as fast as the machine allows) | realtime

@@ -21,7 +21,9 @@ LoopSetup load_loop_setup(const std::string& deploy_file) {
                       s.deploy.allocator + ") and the controller's (" + s.deploy.controller +
                       ") disagree on gpc.design");
   }
-  s.plant = load_plant_config(s.deploy.plant);
+  // A hardware bridge's entry names the bridge's own file, not a plant profile: the plant is
+  // the real robot (or the drive emulator), so the in-code default profile stands unused.
+  if (s.deploy.plant_component != "hardware_bridge") s.plant = load_plant_config(s.deploy.plant);
   return s;
 }
 

@@ -1,6 +1,9 @@
 #include "offline_loop.hpp"
 
+#include "config/config_node.hpp"
+
 #include <chrono>
+#include <string>
 
 #include <Eigen/SVD>
 
@@ -11,7 +14,12 @@ RunInfo run_info(const LoopSetup& s) {
   info.robot = s.model->description().name;
   info.trajectory = s.trajectory->name();
   info.controller = s.controller.name;
-  info.plant = to_string(s.plant.profile);
+  // Behind a hardware bridge the plant is the robot's drives (or their stand-in), no profile.
+  info.plant = s.deploy.plant_component == "hardware_bridge"
+                   ? (s.deploy.stand_in_component.empty() ? std::string("hardware_bridge")
+                                                          : "hardware_bridge+" +
+                                                                s.deploy.stand_in_component)
+                   : std::string(to_string(s.plant.profile));
   info.solver = to_string(s.controller.gpc.law.solver);
   info.design = to_string(s.controller.gpc.design);
   info.timing = to_string(s.deploy.timing);
@@ -25,6 +33,11 @@ RunInfo run_info(const LoopSetup& s) {
 
 OfflineLoop::OfflineLoop(const LoopSetup& setup, bool compare_laws)
     : setup_(setup), compare_laws_(compare_laws) {
+  if (setup.deploy.plant_component != "plant_simulator") {
+    throw ConfigError(setup.deploy.source + ": processes.plant.component: the offline loop simulates "
+                      "the robot; it needs a plant_simulator entry, got " +
+                      setup.deploy.plant_component + " (run that deployment with deploy/launch)");
+  }
   const RobotModel& model = *setup.model;
   const Eigen::VectorXd x0 = setup.trajectory->pose(0);
   controller_.configure(model, setup.controller.gpc, setup.deploy.Ts);

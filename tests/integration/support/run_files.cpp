@@ -71,8 +71,12 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
     << "  trajectory_planner: {config: " << quoted(d.trajectory) << "}\n"
     << "  gpc_controller: {config: " << quoted(d.controller) << "}\n"
     << "  drive_allocator: {config: " << quoted(d.allocator) << "}\n"
-    << "  plant: {component: " << d.plant_component << ", config: " << quoted(d.plant) << "}\n"
-    << extra_yaml;
+    << "  plant: {component: " << d.plant_component << ", config: " << quoted(d.plant);
+  if (!d.stand_in_component.empty()) {
+    y << ", stand_in: {component: " << d.stand_in_component
+      << ", config: " << quoted(d.stand_in_config) << "}";
+  }
+  y << "}\n" << extra_yaml;
   write_text_file(path, y.str());
   return path;
 }
