@@ -24,11 +24,17 @@ RunSummary RunLog::summarize() const {
   const Eigen::Index m = rows_.front().torque.size();
   s.sign_changes_per_drive.assign(static_cast<std::size_t>(m), 0);
   s.max_abs_torque_per_drive.assign(static_cast<std::size_t>(m), 0.0);
-  double sum_sq = 0.0;
-  long long tracked = 0;
+  double sum_sq = 0.0, est_sum_sq = 0.0;
+  long long tracked = 0, estimated = 0;
   for (std::size_t r = 0; r < rows_.size(); ++r) {
     const LogRow& row = rows_[r];
-    if (row.true_pose.size() >= 2) {
+    if (row.estimate.size() >= 2 && row.estimate.head<2>().allFinite()) {
+      const double e = planar_error(row.estimate, row.reference);
+      s.max_estimated_tracking_error_m = std::max(s.max_estimated_tracking_error_m, e);
+      est_sum_sq += e * e;
+      ++estimated;
+    }
+    if (row.true_pose.size() >= 2 && row.true_pose.head<2>().allFinite()) {
       const double e = planar_error(row.true_pose, row.reference);
       s.max_tracking_error_m = std::max(s.max_tracking_error_m, e);
       sum_sq += e * e;
@@ -57,7 +63,10 @@ RunSummary RunLog::summarize() const {
     if (row.controller_status != "ok" && row.controller_status != "pseudo_inverse") ++s.controller_faults;
     if (row.allocation_status != "ok") ++s.allocation_not_ok;
   }
+  s.true_pose_known = tracked > 0;
   s.rms_tracking_error_m = tracked > 0 ? std::sqrt(sum_sq / static_cast<double>(tracked)) : 0.0;
+  s.rms_estimated_tracking_error_m =
+      estimated > 0 ? std::sqrt(est_sum_sq / static_cast<double>(estimated)) : 0.0;
   return s;
 }
 
@@ -119,6 +128,7 @@ std::string json_array(const std::vector<T>& v) {
 void RunLog::write_summary_json(const std::string& path, const RunInfo& info, const RunSummary& s) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot write");
+  const auto known = [&](double v) { return s.true_pose_known ? json_number(v) : std::string("null"); };
   out << "{\n"
       << "  \"robot\": " << json_string(info.robot) << ",\n"
       << "  \"trajectory\": " << json_string(info.trajectory) << ",\n"
@@ -133,10 +143,12 @@ void RunLog::write_summary_json(const std::string& path, const RunInfo& info, co
       << "  \"Ts\": " << json_number(info.Ts) << ",\n"
       << "  \"antibacklash\": " << (info.antibacklash ? "true" : "false") << ",\n"
       << "  \"samples\": " << s.samples << ",\n"
-      << "  \"max_tracking_error_m\": " << json_number(s.max_tracking_error_m) << ",\n"
-      << "  \"rms_tracking_error_m\": " << json_number(s.rms_tracking_error_m) << ",\n"
-      << "  \"max_orientation_error_rad\": " << json_number(s.max_orientation_error_rad) << ",\n"
-      << "  \"max_estimate_error_m\": " << json_number(s.max_estimate_error_m) << ",\n"
+      << "  \"max_tracking_error_m\": " << known(s.max_tracking_error_m) << ",\n"
+      << "  \"rms_tracking_error_m\": " << known(s.rms_tracking_error_m) << ",\n"
+      << "  \"max_orientation_error_rad\": " << known(s.max_orientation_error_rad) << ",\n"
+      << "  \"max_estimate_error_m\": " << known(s.max_estimate_error_m) << ",\n"
+      << "  \"max_estimated_tracking_error_m\": " << json_number(s.max_estimated_tracking_error_m) << ",\n"
+      << "  \"rms_estimated_tracking_error_m\": " << json_number(s.rms_estimated_tracking_error_m) << ",\n"
       << "  \"max_abs_torque_Nm\": " << json_number(s.max_abs_torque_Nm) << ",\n"
       << "  \"max_abs_torque_per_drive_Nm\": " << json_array(s.max_abs_torque_per_drive) << ",\n"
       << "  \"max_abs_torque_increment_Nm\": " << json_number(s.max_abs_torque_increment_Nm) << ",\n"

@@ -44,6 +44,12 @@ struct RunSummary {
   double rms_tracking_error_m = 0.0;
   double max_orientation_error_rad = 0.0;
   double max_estimate_error_m = 0.0;   ///< max |p_est - p_true|
+  /// False where no true pose is known (hardware): the true-pose errors are then not measured
+  /// and written as null, never as a misleading 0.
+  bool true_pose_known = false;
+  /// max and RMS |p_est - p_ref|: the error the drives' encoders show, measurable on hardware.
+  double max_estimated_tracking_error_m = 0.0;
+  double rms_estimated_tracking_error_m = 0.0;
   double max_abs_torque_Nm = 0.0;
   double max_abs_torque_increment_Nm = 0.0;
   long long torque_sign_changes = 0;
