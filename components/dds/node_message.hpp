@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include <Eigen/Core>
@@ -33,6 +34,42 @@ inline bool all_finite(const std::vector<double>& v) noexcept {
 /// Size `size` and every value finite: the check of every inbound sequence.
 inline bool valid_sequence(const std::vector<double>& v, int size) noexcept {
   return v.size() == static_cast<std::size_t>(size) && all_finite(v);
+}
+
+/// The verdict on an inbound DriveCommand, one rule for every consumer of commands (the plant
+/// simulator and the hardware bridge): it is for the sample being served, and carries m finite
+/// torques. Anything else is dropped and counted by the caller, never applied.
+enum class CommandVerdict { kValid, kStale, kNotYetSent, kInvalid };
+
+inline CommandVerdict check_command(std::uint64_t command_sample, const std::vector<double>& torque,
+                                    std::uint64_t expected_sample, int drives) noexcept {
+  if (command_sample < expected_sample) return CommandVerdict::kStale;
+  if (command_sample > expected_sample) return CommandVerdict::kNotYetSent;
+  return valid_sequence(torque, drives) ? CommandVerdict::kValid : CommandVerdict::kInvalid;
+}
+
+/// Drops and counts a command that is not valid for `k`; true when it is valid.
+template <typename NodeT>
+bool accept_command(NodeT& node, std::uint64_t j, const std::vector<double>& torque,
+                    std::uint64_t k, int drives, std::uint64_t& stale, std::uint64_t& invalid) {
+  using ull = unsigned long long;
+  switch (check_command(j, torque, k, drives)) {
+    case CommandVerdict::kValid:
+      return true;
+    case CommandVerdict::kStale:
+      ++stale;
+      node.drop("DriveCommand %llu during sample %llu: stale", static_cast<ull>(j), static_cast<ull>(k));
+      return false;
+    case CommandVerdict::kNotYetSent:
+      node.drop("DriveCommand %llu during sample %llu: not yet sent", static_cast<ull>(j),
+                static_cast<ull>(k));
+      return false;
+    case CommandVerdict::kInvalid:
+      ++invalid;
+      node.drop("DriveCommand %llu: torque not %d finite values", static_cast<ull>(j), drives);
+      return false;
+  }
+  return false;
 }
 
 }  // namespace pgpc::node

@@ -421,15 +421,7 @@ class BridgeProcess {
     bool got = false;
     while (commands_->take(command_) == TakeResult::kSample) {
       const std::uint64_t j = command_.sample();
-      if (j != k) {
-        if (j < k) ++stale_;
-        node_.drop("DriveCommand %llu during sample %llu: %s", static_cast<ull>(j),
-                   static_cast<ull>(k), j < k ? "stale" : "not yet sent");
-        continue;
-      }
-      if (!node::valid_sequence(command_.torque(), m_)) {
-        ++invalid_commands_;
-        node_.drop("DriveCommand %llu: torque not %d finite values", static_cast<ull>(j), m_);
+      if (!node::accept_command(node_, j, command_.torque(), k, m_, stale_, invalid_commands_)) {
         continue;
       }
       const std::int64_t now = dds::monotonic_ns();

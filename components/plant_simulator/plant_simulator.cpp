@@ -122,16 +122,7 @@ class PlantProcess {
     bool got = false;
     while (commands_->take(command_) == TakeResult::kSample) {
       const std::uint64_t j = command_.sample();
-      if (j != k) {
-        if (j < k) ++stale_;
-        node_.drop("DriveCommand %llu during sample %llu: %s", static_cast<ull>(j),
-                   static_cast<ull>(k), j < k ? "stale" : "not yet sent");
-        continue;
-      }
-      if (!node::valid_sequence(command_.torque(), m_)) {
-        node_.drop("DriveCommand %llu: torque not %d finite values", static_cast<ull>(j), m_);
-        continue;
-      }
+      if (!node::accept_command(node_, j, command_.torque(), k, m_, stale_, invalid_)) continue;
       const std::int64_t now = dds::monotonic_ns();
       latency_us_.push_back(static_cast<double>(now - published_ns) * 1e-3);
       last_command_ns_ = now;
@@ -231,6 +222,7 @@ class PlantProcess {
       node_.stat("plant_step", node::percentiles(step_us_));
     }
     node_.stat("stale_commands", static_cast<double>(stale_));
+    node_.stat("invalid_commands", static_cast<double>(invalid_));
     node_.stat("loop_wall_s", loop_wall_s_);
     node_.stat("samples_per_s", loop_wall_s_ > 0 ? static_cast<double>(K_) / loop_wall_s_ : 0.0);
     if (!node_.lockstep()) node_.stat("simulator_overruns", static_cast<double>(overruns_));
@@ -259,6 +251,7 @@ class PlantProcess {
   std::vector<double> publish_us_;    // realtime: measure + write of DriveState k
   std::vector<double> step_us_;       // realtime: PlantSimulator::step
   std::uint64_t stale_ = 0;
+  std::uint64_t invalid_ = 0;   // commands of the wrong size or with non-finite torque
   std::uint64_t overruns_ = 0;  // realtime: periods the simulator itself woke > Ts late
   double loop_wall_s_ = 0.0;    // first sample to last
   std::int64_t last_command_ns_ = 0;
