@@ -26,7 +26,7 @@ if(PGPC_BUILD_DDS)
                    --bin ${CMAKE_BINARY_DIR}/bin --out ${CMAKE_BINARY_DIR}/test-report
                    --domain 190 --no-plots)
   set_tests_properties(Report.ReproducesThePapersRelationsOverDds PROPERTIES
-                       LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 FIXTURES_SETUP report_runs)
+                       LABELS integration RUN_SERIAL TRUE TIMEOUT 300 FIXTURES_SETUP report_runs)
   # The plotter on one of those runs: every figure written, re-read, axes with units.
   add_test(NAME Report.PlotsOfARunAreWrittenAndReadable
            COMMAND ${PGPC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/deploy/plot.py

@@ -51,10 +51,10 @@ endforeach()
 gtest_discover_tests(pgpc_process_tests
   PROPERTIES LABELS integration TIMEOUT 120 ${pgpc_dds_test_environment}
   DISCOVERY_TIMEOUT 60)
-# Label `realtime`: their verdict depends on the wall clock of a shared machine; deploy/run test
-# runs them after the rest and repeats a failed one (up to 3 runs, every failure printed).
+# Their verdict depends on the wall clock of a shared machine: deploy/run test runs them
+# (REALTIME_TESTS there) after the rest, one at a time, repeating a failed one up to 3 times.
 gtest_discover_tests(pgpc_realtime_tests
-  PROPERTIES LABELS "integration;realtime" TIMEOUT 120 RUN_SERIAL TRUE ${pgpc_dds_test_environment}
+  PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE ${pgpc_dds_test_environment}
   DISCOVERY_TIMEOUT 60)
 
 # The hardware deployment: hardware_bridge + drive_emulator (the launcher's stand_in), realtime
@@ -66,6 +66,6 @@ if(TARGET hardware_bridge)
   add_dependencies(pgpc_hardware_tests ${pgpc_process_test_programs} hardware_bridge drive_emulator)
   pgpc_warnings(pgpc_hardware_tests)
   gtest_discover_tests(pgpc_hardware_tests
-    PROPERTIES LABELS "integration;realtime" TIMEOUT 120 RUN_SERIAL TRUE ${pgpc_dds_test_environment}
+    PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE ${pgpc_dds_test_environment}
     DISCOVERY_TIMEOUT 60)
 endif()

@@ -1,6 +1,5 @@
 #include "malloc_counter.hpp"
 
-#include <atomic>
 #include <cstdlib>
 
 // glibc exports its allocator under __libc_* names; defining malloc & co. in the executable
@@ -10,12 +9,13 @@
 #endif
 
 namespace {
-std::atomic<std::size_t> g_allocations{0};
-std::atomic<int> g_active{0};
+// Per thread: a step() runs on one thread, and libraries (Fast DDS's receive and event threads)
+// allocate on their own threads meanwhile; those are not the step's allocations. Plain
+// thread_local integers live in the executable's static TLS, so reading them never allocates.
+thread_local std::size_t t_allocations = 0;
+thread_local int t_active = 0;
 inline void note_allocation() {
-  if (g_active.load(std::memory_order_relaxed) > 0) {
-    g_allocations.fetch_add(1, std::memory_order_relaxed);
-  }
+  if (t_active > 0) ++t_allocations;
 }
 }  // namespace
 
@@ -66,8 +66,8 @@ bool malloc_counting_available() {
 #endif
 }
 
-MallocCounter::MallocCounter() : start_(g_allocations.load()) { g_active.fetch_add(1); }
-MallocCounter::~MallocCounter() { g_active.fetch_sub(1); }
-std::size_t MallocCounter::count() const { return g_allocations.load() - start_; }
+MallocCounter::MallocCounter() : start_(t_allocations) { ++t_active; }
+MallocCounter::~MallocCounter() { --t_active; }
+std::size_t MallocCounter::count() const { return t_allocations - start_; }
 
 }  // namespace pgpc::test

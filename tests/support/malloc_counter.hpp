@@ -1,7 +1,8 @@
 #pragma once
 // Heap-allocation counter for the "step() allocates nothing" tests (Drake's LimitMalloc idea).
-// malloc, calloc, realloc and aligned allocations of the whole process are counted while a
-// MallocCounter is alive; operator new goes through malloc in libstdc++, and Eigen's aligned
+// malloc, calloc, realloc and aligned allocations of the calling thread are counted while a
+// MallocCounter is alive on it (other threads' allocations, e.g. a DDS receive thread's, are not
+// the measured code's); operator new goes through malloc in libstdc++, and Eigen's aligned
 // allocator does too, so C++ and Eigen allocations are both seen.
 
 #include <cstddef>
