@@ -20,6 +20,6 @@ dds:
   transport: shm         # shm (shared memory and UDP loopback) | udp (UDP only, e.g. across hosts)
 processes:
   trajectory_planner: {config: ../config/trajectories/default.yaml}
-  gpc_controller:     {config: ../config/controllers/fig3a.yaml}
-  drive_allocator:    {config: ../config/controllers/fig3a.yaml}
+  gpc_controller:     {config: ../config/controllers/default.yaml}
+  drive_allocator:    {config: ../config/controllers/default.yaml}
   plant:              {component: plant_simulator, config: ../config/plants/ideal.yaml}

@@ -14,10 +14,12 @@
 //
 // Per sample: take DriveState k, find ReferenceWindow k (kept by sample number; waits for it if
 // it is not there yet), PathController::step, the following-error check of the pose estimate
-// against w(k) (control/following_error.hpp, the deploy file's `following_error`), publish
-// GeneralizedForce k. A lost path is FAULT on pgpc/status naming the sample and the error, and
-// solver_status kFollowingError (u = 0) for every later sample: the allocator then sends zero
-// torque ("skipped") and the plant or bridge keeps its safe state to the end; exit 1. No heap allocation on
+// against w(k) and the frozen-encoder check (control/supervision.hpp, the deploy file's
+// `following_error` and `frozen_encoder`), publish GeneralizedForce k. A lost path or a frozen
+// encoder is FAULT on pgpc/status naming the sample (and the error or the drive), and
+// solver_status kFollowingError / kEncoderFrozen (u = 0) for every later sample: the allocator
+// then sends zero torque ("skipped") and the plant or bridge keeps its safe state to the end;
+// exit 1. No heap allocation on
 // that path apart from Fast DDS's own write() internals (components/dds/README.md).
 //
 //   gpc_controller --deploy FILE [--config FILE] [--domain N] [--out DIR]
@@ -26,7 +28,7 @@
 #include <cstdint>
 
 #include "control/controller_config.hpp"
-#include "control/following_error.hpp"
+#include "control/supervision.hpp"
 #include "control/path_controller.hpp"
 #include "dds/node.hpp"
 #include "dds/node_message.hpp"
@@ -50,10 +52,14 @@ int run_controller(node::Node& node) {
   controller.configure(model, config.gpc, deploy.Ts);
   const int m = model.arm_count();
   ReferenceRing references(model.dof(), controller.horizon());
-  FollowingErrorMonitor following_error;
-  following_error.configure(deploy.supervision, deploy.Ts);
-  if (!following_error.enabled()) {
+  LoopSupervision supervision;
+  supervision.configure(model, deploy.supervision, deploy.Ts);
+  if (!supervision.following_error().enabled()) {
     dds::log_warn("following_error.enabled: false in %s: a lost path will not fault the run",
+                  deploy.source.c_str());
+  }
+  if (!supervision.frozen_encoder().enabled()) {
+    dds::log_warn("frozen_encoder.enabled: false in %s: a stuck encoder will not fault the run",
                   deploy.source.c_str());
   }
 
@@ -104,7 +110,6 @@ int run_controller(node::Node& node) {
   };
 
   bool started = false;
-  bool faulted = false;
   while (!dds::stop_requested()) {
     const WaitResult waited = states.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
@@ -135,16 +140,9 @@ int run_controller(node::Node& node) {
         node.running();
       }
       ControllerStatus status =
-          controller.step(as_vector(state.q1()), as_vector(state.dq1()), w->w, out);
-      if (usable(status) &&
-          following_error.check(k, out.pose, w->pose) == FollowingErrorStatus::kFault) {
-        if (!faulted) {
-          faulted = true;
-          node.fault(following_error.describe());
-        }
-        status = out.status = ControllerStatus::kFollowingError;
-        out.u.setZero();
-      }
+          controller.step(as_vector(state.q1()), as_vector(state.dq1()), w->w, w->v, out);
+      status = supervision.check(k, as_vector(state.q1()), controller, w->pose, status, out);
+      if (supervision.faulted_now()) node.fault(supervision.describe());
       force.sample(k);
       force.state_stamp_ns(state.stamp_ns());
       node::assign(force.u(), out.u);
@@ -159,7 +157,7 @@ int run_controller(node::Node& node) {
     }
   }
   node.flush(forces);
-  return faulted ? node::kExitFault : node::kExitOk;
+  return supervision.faulted() ? node::kExitFault : node::kExitOk;
 }
 
 }  // namespace

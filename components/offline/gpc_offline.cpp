@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
       if (!quiet) std::fprintf(stderr, "\r[gpc_offline] sample %lld of %lld, max error %.3g um   ", k, K, err * 1e6);
     });
     if (!quiet) std::fputc('\n', stderr);
-    if (!r.following_error.empty()) std::fprintf(stderr, "[gpc_offline] FAULT: %s\n", r.following_error.c_str());
+    if (!r.fault.empty()) std::fprintf(stderr, "[gpc_offline] FAULT: %s\n", r.fault.c_str());
     r.log.write_csv(out_dir + "/log.csv");
     pgpc::RunLog::write_summary_json(out_dir + "/summary.json", r.info, r.summary);
     write_timing(out_dir + "/timing.json", r);

@@ -24,6 +24,8 @@ RunInfo run_info(const LoopSetup& s) {
     info.plant += " on " + s.plant_model->description().name;
   }
   info.solver = to_string(s.controller.gpc.law.solver);
+  info.criterion = to_string(s.controller.gpc.criterion);
+  info.observer = s.controller.gpc.observer.enabled;
   info.design = to_string(s.controller.gpc.design);
   info.timing = to_string(s.deploy.timing);
   info.horizon = s.controller.gpc.law.horizon;
@@ -48,13 +50,14 @@ OfflineLoop::OfflineLoop(const LoopSetup& setup, bool compare_laws)
   allocation_.configure(model, setup.allocator.allocation, setup.controller.gpc.design,
                         setup.deploy.Ts);
   plant_.configure(*setup.plant_model, setup.plant, setup.deploy.Ts, x0);
-  following_error_.configure(setup.deploy.supervision, setup.deploy.Ts);
-  if (compare_laws_) law_check_.configure(setup.controller.gpc.law, model.dof(), controller_.input_size());
+  supervision_.configure(model, setup.deploy.supervision, setup.deploy.Ts);
+  if (compare_laws_) law_check_.configure(controller_.settings().law, model.dof(), controller_.input_size());
 }
 
 namespace {
 /// Both laws on the controller's problem of this sample; cond of the normal matrix.
 void compare_laws(PredictiveLaw& law, const PathController& c, const Eigen::VectorXd& w,
+                  const Eigen::VectorXd& wv,
                   LoopResult::LawComparison& out) {
   using Clock = std::chrono::steady_clock;
   const Prediction& p = c.prediction();
@@ -62,9 +65,9 @@ void compare_laws(PredictiveLaw& law, const PathController& c, const Eigen::Vect
   Eigen::VectorXd uc(cols), us(cols);
   double jc = 0, js = 0;
   const auto t0 = Clock::now();
-  law.solve_classical(p, w, c.input_before_step(), uc, jc);
+  law.solve_classical(p, w, wv, c.input_before_step(), uc, jc);
   const auto t1 = Clock::now();
-  law.solve_square_root(p, w, c.input_before_step(), us, js);
+  law.solve_square_root(p, w, wv, c.input_before_step(), us, js);
   const auto t2 = Clock::now();
   out.classical_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
   out.square_root_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
@@ -72,6 +75,7 @@ void compare_laws(PredictiveLaw& law, const PathController& c, const Eigen::Vect
   const LawSettings& s = law.settings();
   Eigen::MatrixXd H = p.G.transpose() * p.G;
   H.diagonal().array() += s.lambda;
+  if (s.velocity_weight > 0.0) H += s.velocity_weight * p.Gv.transpose() * p.Gv;
   if (s.smoothing > 0.0) {
     const Eigen::Index nu = cols / s.horizon;
     Eigen::MatrixXd D = Eigen::MatrixXd::Identity(cols, cols);
@@ -97,7 +101,7 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
   result.allocator_step_us.reserve(static_cast<std::size_t>(K));
   result.plant_step_us.reserve(static_cast<std::size_t>(K));
 
-  Eigen::VectorXd q1(m), dq1(m), w(N * n), zero_torque = Eigen::VectorXd::Zero(m);
+  Eigen::VectorXd q1(m), dq1(m), w(N * n), wv(N * n), zero_torque = Eigen::VectorXd::Zero(m);
   Eigen::VectorXd x_ref(n), dx_ref(n), ddx_ref(n);
   ControllerOutput out;
   StageResult stage;
@@ -112,17 +116,14 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
     const int ki = static_cast<int>(k);
     plant_.measure(q1, dq1);
     traj.preview_window(ki, N, w);
+    traj.preview_velocities(ki, N, wv);
     const auto t0 = Clock::now();
-    ControllerStatus cs = controller_.step(q1, dq1, w, out);
+    ControllerStatus cs = controller_.step(q1, dq1, w, wv, out);
     const auto t1 = Clock::now();
     // Supervision, as gpc_controller does it: a lost path is the safe state from then on.
-    if (usable(cs) &&
-        following_error_.check(static_cast<std::uint64_t>(k), out.pose, traj.pose(ki)) ==
-            FollowingErrorStatus::kFault) {
-      if (result.following_error.empty()) result.following_error = following_error_.describe();
-      cs = out.status = ControllerStatus::kFollowingError;
-    }
-    if (compare_laws_ && usable(cs)) compare_laws(law_check_, controller_, w, result.laws);
+    cs = supervision_.check(static_cast<std::uint64_t>(k), q1, controller_, traj.pose(ki), cs, out);
+    if (supervision_.faulted_now()) result.fault = supervision_.describe();
+    if (compare_laws_ && usable(cs)) compare_laws(law_check_, controller_, w, wv, result.laws);
     LogRow row;
     row.k = k;
     row.t = static_cast<double>(k) * setup_.deploy.Ts;

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "control/allocation_stage.hpp"
-#include "control/following_error.hpp"
+#include "control/supervision.hpp"
 #include "control/path_controller.hpp"
 #include "loop_setup.hpp"
 #include "run_log.hpp"
@@ -19,8 +19,8 @@ struct LoopResult {
   RunLog log;
   RunInfo info;
   RunSummary summary;
-  /// The following-error fault's text (FollowingErrorMonitor::describe), empty without one.
-  std::string following_error;
+  /// The supervision's fault in words (LoopSupervision::describe), empty without one.
+  std::string fault;
   /// The continuous-time tracking error, at every sub-step of the plant (not only at the
   /// samples, where the criterion (9) weighs it): max |p(t) - p_ref(t)| (x, y) [m] and
   /// |phi(t) - phi_ref(t)| [rad], the reference the planned trajectory at the same t. Written
@@ -53,7 +53,7 @@ class OfflineLoop {
   PathController controller_;
   AllocationStage allocation_;
   PlantSimulator plant_;
-  FollowingErrorMonitor following_error_;
+  LoopSupervision supervision_;
   bool compare_laws_ = false;
   PredictiveLaw law_check_;
 };

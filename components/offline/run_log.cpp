@@ -210,6 +210,8 @@ void RunLog::write_summary_json(const std::string& path, const RunInfo& info, co
       << "  \"controller\": " << json_string(info.controller) << ",\n"
       << "  \"plant\": " << json_string(info.plant) << ",\n"
       << "  \"solver\": " << json_string(info.solver) << ",\n"
+      << "  \"criterion\": " << json_string(info.criterion) << ",\n"
+      << "  \"observer\": " << (info.observer ? "true" : "false") << ",\n"
       << "  \"design\": " << json_string(info.design) << ",\n"
       << "  \"timing\": " << json_string(info.timing) << ",\n"
       << "  \"horizon\": " << info.horizon << ",\n"

@@ -2,6 +2,7 @@
 # the allocator only checks and limits them. lambda > 0 keeps G^T G + lambda I regular.
 name: direct
 gpc:
+  criterion: paper       # the paper's (9) exactly, no observer (default: tracking; default.yaml)
   design: direct
   solver: square_root
   horizon: 10

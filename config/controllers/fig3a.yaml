@@ -2,6 +2,7 @@
 # lambda = 1e-12. Paper: max error 1 um.
 name: fig3a
 gpc:
+  criterion: paper       # the paper's (9) exactly, no observer (default: tracking; default.yaml)
   design: two_step       # two_step: inputs FM, drives by (17) | direct: inputs are drive torques
   solver: square_root    # square_root (13)-(16) | classical (11)
   horizon: 10            # N

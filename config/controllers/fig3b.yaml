@@ -2,6 +2,7 @@
 # of its torque, with a margin, by a preload in the null space of R^T T.
 name: fig3b
 gpc:
+  criterion: paper       # the paper's (9) exactly, no observer (default: tracking; default.yaml)
   design: two_step
   solver: square_root
   horizon: 10

@@ -2,6 +2,7 @@
 # on the input increments. Paper: max error 2.02 mm.
 name: fig4
 gpc:
+  criterion: paper       # the paper's (9) exactly, no observer (default: tracking; default.yaml)
   design: two_step
   solver: square_root
   horizon: 10

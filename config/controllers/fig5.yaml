@@ -15,6 +15,7 @@
 #     ideal and 161 um with drives; 0 lets the increments reach 7 N m.
 name: fig5
 gpc:
+  criterion: paper       # the paper's (9) exactly, no observer (default: tracking; default.yaml)
   design: two_step
   solver: square_root
   horizon: 10

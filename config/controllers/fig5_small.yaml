@@ -10,6 +10,7 @@
 # plant, which is the paper's observation for Fig. 6.
 name: fig5_small
 gpc:
+  criterion: paper       # the paper's (9) exactly, no observer (default: tracking; default.yaml)
   design: two_step
   solver: square_root
   horizon: 10

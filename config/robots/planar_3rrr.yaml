@@ -20,6 +20,7 @@ arm_defaults:
   rotor_inertia: 1.0e-6
   gear_ratio: 20.0
   torque_limit: 2.0
+  encoder_counts: 4096
 arms:
   - {base: [ 0.0,         0.3 ], attachment: [ 0.0,          0.06]}
   - {base: [-0.25980762, -0.15], attachment: [-0.05196152, -0.03]}

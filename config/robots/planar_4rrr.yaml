@@ -33,6 +33,7 @@ arm_defaults:
   rotor_inertia: 1.4e-5         # motor side [kg m^2]; reflected: J * ratio^2 = 5.6e-3
   gear_ratio: 20.0
   torque_limit: 12.0            # at the joint [N m]
+  encoder_counts: 131072        # per motor revolution (17 bit): a joint step of 2.4e-6 rad
 arms:
   - {base: [-0.625, -0.625], attachment: [-0.125, -0.125]}
   - {base: [ 0.625, -0.625], attachment: [ 0.125, -0.125]}

@@ -25,6 +25,7 @@ arm_defaults:
   rotor_inertia: 1.0e-6         # motor side [kg m^2]; reflected: J * ratio^2 = 4e-4
   gear_ratio: 20.0
   torque_limit: 2.0             # at the joint [N m]
+  encoder_counts: 4096          # per motor revolution: a joint step of 7.7e-5 rad
 arms:
   - {base: [-0.25, -0.25], attachment: [-0.05, -0.05]}
   - {base: [ 0.25, -0.25], attachment: [ 0.05, -0.05]}

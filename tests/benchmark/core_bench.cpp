@@ -33,6 +33,9 @@ void ControllerStep(benchmark::State& state) {
   cs.law.solver = state.range(0) == 0 ? Solver::kClassical : Solver::kSquareRoot;
   cs.design = state.range(1) == 0 ? Design::kTwoStep : Design::kDirect;
   cs.law.horizon = static_cast<int>(state.range(2));
+  // The default controller file's criterion: tracking, with the disturbance observer.
+  cs.criterion = Criterion::kTracking;
+  cs.observer.enabled = true;
   PathController c;
   c.configure(robot(), cs, 0.01);
   c.reset(Eigen::Vector3d::Zero());
@@ -40,7 +43,7 @@ void ControllerStep(benchmark::State& state) {
   const Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
   ControllerOutput out;
   for (auto _ : state) {
-    c.step(q1, dq1, w, out);
+    c.step(q1, dq1, w, w, out);
     benchmark::DoNotOptimize(out.u.data());
   }
   state.SetLabel(std::string(to_string(cs.law.solver)) + (cs.design == Design::kTwoStep ? " two_step" : " direct"));

@@ -1,8 +1,8 @@
-# Test tuning for the 5-drive test robot: the paper's Fig. 3b settings (lambda = 1e-12,
+# Test tuning for the 5-drive test robot: the paper's Fig. 3b settings (criterion paper, lambda = 1e-12,
 # antibacklash with tau_min 0.5 N m; signs alternating), with a second variant in the test
 # that switches antibacklash off.
 name: antibacklash_5
-gpc: {design: two_step, solver: square_root, horizon: 10, lambda: 1.0e-12}
+gpc: {criterion: paper, design: two_step, solver: square_root, horizon: 10, lambda: 1.0e-12}
 allocation:
   method: min_norm
   antibacklash: true

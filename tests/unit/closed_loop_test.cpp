@@ -160,7 +160,7 @@ TEST(Supervision, APathBeyondTheTorqueLimitsFaultsOnItsFollowingError) {
   EXPECT_TRUE(r.summary.faulted);
   EXPECT_FALSE(r.summary.passed);
   EXPECT_EQ(r.summary.first_fault, "following_error");
-  EXPECT_NE(r.following_error.find("following error at sample "), std::string::npos);
+  EXPECT_NE(r.fault.find("following error at sample "), std::string::npos);
   EXPECT_GT(r.summary.limit_hit_samples, 0);
   // From the fault on: the safe state, zero torque commanded.
   for (const LogRow& row : r.log.rows()) {
@@ -177,12 +177,30 @@ TEST(Supervision, APathBeyondTheTorqueLimitsFaultsOnItsFollowingError) {
   EXPECT_NE(unsupervised.summary.verdict.find("torque limits hit in"), std::string::npos);
 }
 
+TEST(Supervision, AFrozenEncoderFaultsTheRunNamingTheDrive) {
+  // The laboratory robot with drives on the slow path; drive 1's encoder sticks at 2 s.
+  LoopSetup setup = load_loop_setup(source_path("deploy/paper/fig5.yaml"));
+  setup.plant.encoder.freeze_drive = 1;
+  setup.plant.encoder.freeze_at = 2.0;
+  const LoopResult r = OfflineLoop(setup).run();
+  EXPECT_TRUE(r.summary.faulted);
+  EXPECT_EQ(r.summary.first_fault, "encoder_frozen");
+  EXPECT_NE(r.fault.find("frozen encoder: drive 1 (0-based)"), std::string::npos) << r.fault;
+  RecordProperty("fault", r.fault);
+  // Within a tenth of a second of the freeze, and not before it.
+  EXPECT_GE(r.summary.first_fault_sample, 200);
+  EXPECT_LE(r.summary.first_fault_sample, 210);
+  // The same run without the freeze does not fault (noise and quantisation move the readings).
+  setup.plant.encoder.freeze_drive = -1;
+  EXPECT_FALSE(OfflineLoop(setup).run().summary.faulted);
+}
+
 TEST(Supervision, ThePlainPaperLawOnTheDrivesPlantFailsOnItsLimitHits) {
   // deploy/paper/fig5.yaml without antibacklash and smoothing: the law limit-cycles in the gear
   // play with bang-bang torques; the error stays inside the window, the limit share does not.
   const std::string controller = ::testing::TempDir() + "fig5_plain.yaml";
   std::ofstream(controller) << "name: fig5_plain\n"
-                               "gpc: {lambda: 1.0e-10}\n"
+                               "gpc: {criterion: paper, lambda: 1.0e-10}\n"
                                "allocation: {antibacklash: false}\n";
   LoopSetup setup = load_loop_setup(source_path("deploy/paper/fig5.yaml"));
   setup.controller = setup.allocator = load_controller_config(controller, *setup.model);

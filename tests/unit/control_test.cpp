@@ -193,6 +193,7 @@ TEST(MatrixExponential, MatchesTheRotationGenerator) {
 struct LawProblem {
   Prediction p;
   Eigen::VectorXd w;
+  Eigen::VectorXd wv;  ///< planned velocities (the tracking criterion's)
   Eigen::VectorXd u_prev;
   int n = 0;
   int nu = 0;
@@ -207,11 +208,13 @@ LawProblem make_problem(const RobotModel& model, Design design, int N) {
   LawProblem lp;
   lp.n = model.dof();
   lp.nu = lin.input_size();
-  resize_prediction(lp.p, N, lp.n, lp.nu);
+  resize_prediction(lp.p, N, lp.n, lp.nu, true);
   predict(dm, X0, N, lp.n, lp.p);
-  // Reference: the free response plus a smooth offset of a few millimetres.
+  // Reference: the free response plus a smooth offset of a few millimetres (moving at 0.1 m/s).
   lp.w = lp.p.f;
+  lp.wv = lp.p.fv;
   for (int j = 0; j < N; ++j) lp.w.segment(j * lp.n, lp.n).array() += 1e-3 * (j + 1);
+  lp.wv.array() += 1e-3 / kTs;
   lp.u_prev = u0;
   return lp;
 }
@@ -227,6 +230,7 @@ struct EquivalenceCase {
   int N;
   double lambda;
   double smoothing;
+  double velocity_weight = 0.0;  ///< q_v of the tracking criterion (0: the paper's (9))
 };
 
 class LawEquivalenceTest : public ::testing::TestWithParam<EquivalenceCase> {};
@@ -239,17 +243,19 @@ TEST_P(LawEquivalenceTest, SquareRootLawMatchesClassicalLaw) {
   s.horizon = c.N;
   s.lambda = c.lambda;
   s.smoothing = c.smoothing;
+  s.velocity_weight = c.velocity_weight;
   PredictiveLaw law;
   law.configure(s, lp.n, lp.nu);
   Eigen::VectorXd u_c(c.N * lp.nu), u_s(c.N * lp.nu);
   double j_c = 0, j_s = 0;
-  ASSERT_EQ(law.solve_classical(lp.p, lp.w, lp.u_prev, u_c, j_c), LawStatus::kOk);
-  ASSERT_EQ(law.solve_square_root(lp.p, lp.w, lp.u_prev, u_s, j_s), LawStatus::kOk);
+  ASSERT_EQ(law.solve_classical(lp.p, lp.w, lp.wv, lp.u_prev, u_c, j_c), LawStatus::kOk);
+  ASSERT_EQ(law.solve_square_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s), LawStatus::kOk);
 
   // Tolerance from the conditioning: the normal equations of (11) solve a system of condition
   // cond(H) = cond(A)^2, where A is the stacked matrix of (14) (columns scaled as the solve sees them).
   Eigen::MatrixXd H = lp.p.G.transpose() * lp.p.G;
   H.diagonal().array() += c.lambda;
+  H += c.velocity_weight * lp.p.Gv.transpose() * lp.p.Gv;
   if (c.smoothing > 0) {
     Eigen::MatrixXd D = Eigen::MatrixXd::Identity(c.N * lp.nu, c.N * lp.nu);
     for (int i = lp.nu; i < c.N * lp.nu; ++i) D(i, i - lp.nu) = -1.0;
@@ -260,7 +266,7 @@ TEST_P(LawEquivalenceTest, SquareRootLawMatchesClassicalLaw) {
   const double rel = (u_c - u_s).norm() / u_s.norm();
   EXPECT_LT(rel, 10.0 * cond * eps) << "cond(H) = " << cond;
   // |c_z| of (16) is sqrt(J) evaluated directly.
-  EXPECT_NEAR(j_s, law.criterion_root(lp.p, lp.w, lp.u_prev, u_s), 1e-9 * (1.0 + j_s));
+  EXPECT_NEAR(j_s, law.criterion_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s), 1e-9 * (1.0 + j_s));
   EXPECT_NEAR(j_c, j_s, 1e-6 * (1.0 + j_s) + 10.0 * cond * eps * j_s);
   RecordProperty("cond_H", std::to_string(cond));
   RecordProperty("relative_difference", std::to_string(rel));
@@ -278,7 +284,13 @@ INSTANTIATE_TEST_SUITE_P(
                       EquivalenceCase{Design::kDirect, 5, 1e-10, 0.0},
                       EquivalenceCase{Design::kDirect, 10, 1e-10, 0.0},
                       EquivalenceCase{Design::kDirect, 10, 5e-8, 1e-6},
-                      EquivalenceCase{Design::kDirect, 10, 1e-6, 0.0}));
+                      EquivalenceCase{Design::kDirect, 10, 1e-6, 0.0},
+                      // The tracking criterion: q_v = (0.2 Ts)^2, its default, and larger.
+                      EquivalenceCase{Design::kTwoStep, 10, 1e-12, 0.0, 4e-6},
+                      EquivalenceCase{Design::kTwoStep, 10, 1e-12, 1e-9, 4e-6},
+                      EquivalenceCase{Design::kTwoStep, 20, 1e-10, 0.0, 1e-4},
+                      EquivalenceCase{Design::kDirect, 10, 1e-12, 0.0, 4e-6},
+                      EquivalenceCase{Design::kDirect, 10, 5e-8, 1e-6, 4e-6}));
 
 TEST(PredictiveLaw, LambdaToZeroConvergesToTheExactInverseInTheTwoStepDesign) {
   const RobotModel model = load_shipped_robot("planar_4rrr");
@@ -297,7 +309,7 @@ TEST(PredictiveLaw, LambdaToZeroConvergesToTheExactInverseInTheTwoStepDesign) {
     law.configure(s, lp.n, lp.nu);
     Eigen::VectorXd u(N * lp.nu);
     double j = 0;
-    ASSERT_EQ(law.solve_square_root(lp.p, lp.w, lp.u_prev, u, j), LawStatus::kOk);
+    ASSERT_EQ(law.solve_square_root(lp.p, lp.w, lp.wv, lp.u_prev, u, j), LawStatus::kOk);
     EXPECT_LE((u - exact).norm(), ratio * exact.norm() * (1.0 + 1e-6)) << "lambda " << s.lambda;
   }
   RecordProperty("sigma_min_G", std::to_string(std::sqrt(smin2)));
@@ -314,8 +326,8 @@ TEST(PredictiveLaw, ZeroLambdaInTheRedundantDirectDesignGivesTheMinimumNormSolut
   law.configure(s, lp.n, lp.nu);
   Eigen::VectorXd u_c(N * lp.nu), u_s(N * lp.nu);
   double j_c = 0, j_s = 0;
-  EXPECT_EQ(law.solve_classical(lp.p, lp.w, lp.u_prev, u_c, j_c), LawStatus::kPseudoInverse);
-  EXPECT_EQ(law.solve_square_root(lp.p, lp.w, lp.u_prev, u_s, j_s), LawStatus::kPseudoInverse);
+  EXPECT_EQ(law.solve_classical(lp.p, lp.w, lp.wv, lp.u_prev, u_c, j_c), LawStatus::kPseudoInverse);
+  EXPECT_EQ(law.solve_square_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s), LawStatus::kPseudoInverse);
   const Eigen::VectorXd expected =
       lp.p.G.completeOrthogonalDecomposition().solve(lp.w - lp.p.f);
   EXPECT_LT((u_c - expected).norm(), 1e-6 * expected.norm());
@@ -342,9 +354,9 @@ TEST(PathController, StepAllocatesNothing) {
       const Eigen::VectorXd q1 = s.segment(3, 4), dq1 = Eigen::VectorXd::Zero(4);
       Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
       ControllerOutput out;
-      ASSERT_TRUE(usable(controller.step(q1, dq1, w, out)));  // warm-up
+      ASSERT_TRUE(usable(controller.step(q1, dq1, w, w, out)));  // warm-up
       test::MallocCounter counter;
-      for (int i = 0; i < 5; ++i) controller.step(q1, dq1, w, out);
+      for (int i = 0; i < 5; ++i) controller.step(q1, dq1, w, w, out);
       EXPECT_EQ(counter.count(), 0u) << to_string(out.status);
       EXPECT_TRUE(usable(out.status));
     }
@@ -359,8 +371,8 @@ TEST(PathController, NonFiniteMeasurementIsRejected) {
   Eigen::VectorXd q1 = Eigen::VectorXd::Zero(4), dq1 = Eigen::VectorXd::Zero(4);
   q1(2) = std::numeric_limits<double>::quiet_NaN();
   ControllerOutput out;
-  EXPECT_EQ(controller.step(q1, dq1, Eigen::VectorXd::Zero(30), out), ControllerStatus::kBadInput);
-  EXPECT_EQ(controller.step(Eigen::VectorXd::Zero(3), dq1, Eigen::VectorXd::Zero(30), out),
+  EXPECT_EQ(controller.step(q1, dq1, Eigen::VectorXd::Zero(30), Eigen::VectorXd::Zero(30), out), ControllerStatus::kBadInput);
+  EXPECT_EQ(controller.step(Eigen::VectorXd::Zero(3), dq1, Eigen::VectorXd::Zero(30), Eigen::VectorXd::Zero(30), out),
             ControllerStatus::kBadInput);
 }
 

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "control/following_error.hpp"
+#include "control/frozen_encoder.hpp"
+#include "robot/robot_config.hpp"
+#include "test_robots.hpp"
 
 namespace pgpc {
 namespace {
@@ -69,6 +72,46 @@ TEST(FollowingError, SwitchedOffItOnlyMeasures) {
             FollowingErrorStatus::kInside);
   EXPECT_FALSE(m.faulted());
   EXPECT_DOUBLE_EQ(m.max_position_error(), 1.0);
+}
+
+}  // namespace
+}  // namespace pgpc
+
+namespace pgpc {
+namespace {
+
+TEST(FrozenEncoder, AnEncoderThatStopsCountingWhileTheModelSaysItMovesFaultsNamingTheDrive) {
+  const RobotModel model(load_robot_description(test::source_path("config/robots/planar_4rrr.yaml")));
+  SupervisionConfig s;  // 0.02 s, 20 steps of 2.4e-6 rad
+  FrozenEncoderMonitor m;
+  m.configure(model, s, 0.01);
+  Eigen::Vector4d q1(0.1, 0.2, 0.3, 0.4);
+  const Eigen::Vector4d moving(1e-4, -1e-4, 1e-4, -1e-4);  // per sample [rad]
+  std::uint64_t k = 0;
+  for (; k < 10; ++k, q1 += moving) EXPECT_FALSE(m.check(k, q1, moving)) << k;
+  // Drive 2 sticks; the others go on.
+  std::uint64_t fault_at = 0;
+  for (; k < 30 && !m.faulted(); ++k) {
+    q1(0) += moving(0);
+    q1(1) += moving(1);
+    q1(3) += moving(3);
+    if (m.check(k, q1, moving)) fault_at = k;
+  }
+  ASSERT_TRUE(m.faulted());
+  EXPECT_EQ(m.fault_drive(), 2);
+  EXPECT_EQ(fault_at, 12u);  // 2 held samples (0.02 s) after the last change, read at sample 10
+  EXPECT_NE(m.describe().find("frozen encoder: drive 2 (0-based)"), std::string::npos) << m.describe();
+}
+
+TEST(FrozenEncoder, AtRestOrUnderAPureNullSpacePreloadNothingFaults) {
+  const RobotModel model(load_robot_description(test::source_path("config/robots/planar_4rrr.yaml")));
+  FrozenEncoderMonitor m;
+  m.configure(model, SupervisionConfig{}, 0.01);
+  const Eigen::Vector4d q1(0.1, 0.2, 0.3, 0.4);
+  // The readings hold, and the model predicts motion below the threshold in total.
+  for (std::uint64_t k = 0; k < 1000; ++k) {
+    EXPECT_FALSE(m.check(k, q1, Eigen::Vector4d::Constant(1e-12))) << k;
+  }
 }
 
 }  // namespace

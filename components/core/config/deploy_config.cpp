@@ -51,6 +51,15 @@ DeployConfig load_deploy_config(const std::string& file) {
     if (s.following_error_time > 10.0) f.fail("time", "must be at most 10 s");
     f.finish();
   }
+  if (root.has("frozen_encoder")) {
+    const ConfigNode f = root.child("frozen_encoder");
+    SupervisionConfig& s = d.supervision;
+    s.frozen_encoder = f.boolean("enabled", s.frozen_encoder);
+    s.frozen_encoder_time = f.positive("time", s.frozen_encoder_time);
+    if (s.frozen_encoder_time > 10.0) f.fail("time", "must be at most 10 s");
+    s.frozen_encoder_counts = f.positive("counts", s.frozen_encoder_counts);
+    f.finish();
+  }
   d.supervision.limit_hit_share = root.non_negative("limit_hit_share", d.supervision.limit_hit_share);
   if (d.supervision.limit_hit_share > 1.0) root.fail("limit_hit_share", "must be in [0, 1]");
 

@@ -24,6 +24,12 @@ struct SupervisionConfig {
   /// A run whose allocations were at the torque limits in more than this share of its samples
   /// fails (non-zero exit) even without a following-error fault; 1 switches the check off.
   double limit_hit_share = 0.05;
+  /// Frozen-encoder check (deploy file `frozen_encoder`): a drive whose angle reads exactly the
+  /// same for `frozen_encoder_time` while the model predicts it moved more than
+  /// frozen_encoder_counts encoder steps faults the run, naming the drive.
+  bool frozen_encoder = true;
+  double frozen_encoder_time = 0.02;   ///< [s]
+  double frozen_encoder_counts = 20.0; ///< predicted motion that must show [encoder steps]
 };
 
 struct DeployConfig {

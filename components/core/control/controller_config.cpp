@@ -5,6 +5,9 @@
 namespace pgpc {
 
 const char* to_string(Design design) { return design == Design::kTwoStep ? "two_step" : "direct"; }
+const char* to_string(Criterion criterion) {
+  return criterion == Criterion::kTracking ? "tracking" : "paper";
+}
 const char* to_string(Solver solver) {
   return solver == Solver::kClassical ? "classical" : "square_root";
 }
@@ -30,6 +33,26 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
   c.gpc.law.pinv_tolerance = g.positive("pinv_tolerance", c.gpc.law.pinv_tolerance);
   c.gpc.fd_step = g.positive("linearization_step", c.gpc.fd_step);
   c.gpc.estimate_tolerance = g.positive("estimate_tolerance", c.gpc.estimate_tolerance);
+  // The criterion (path_controller.hpp): tracking by default, paper for the reproduction.
+  const bool tracking = g.choice("criterion", {"tracking", "paper"}, "tracking") == "tracking";
+  c.gpc.criterion = tracking ? Criterion::kTracking : Criterion::kPaper;
+  if (tracking) {
+    c.gpc.velocity_samples = g.positive("velocity_samples", c.gpc.velocity_samples);
+    if (c.gpc.velocity_samples > 100.0) g.fail("velocity_samples", "must be at most 100 samples");
+  } else if (g.has("velocity_samples")) {
+    g.fail("velocity_samples", "only used with criterion: tracking");
+  }
+  // The disturbance observer: on under tracking, off under paper, unless the file says.
+  c.gpc.observer.enabled = tracking;
+  if (g.has("observer")) {
+    const ConfigNode o = g.child("observer");
+    c.gpc.observer.enabled = o.boolean("enabled", c.gpc.observer.enabled);
+    c.gpc.observer.gain = o.positive("gain", c.gpc.observer.gain);
+    if (c.gpc.observer.gain > 1.0) o.fail("gain", "must be in (0, 1]");
+    c.gpc.observer.velocity_weight = o.non_negative("velocity_weight", c.gpc.observer.velocity_weight);
+    c.gpc.observer.max_disturbance = o.non_negative("max_disturbance", c.gpc.observer.max_disturbance);
+    o.finish();
+  }
   g.finish();
 
   const ConfigNode a = root.child("allocation");

@@ -22,5 +22,6 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
 
 const char* to_string(Design design);
 const char* to_string(Solver solver);
+const char* to_string(Criterion criterion);
 
 }  // namespace pgpc

@@ -43,6 +43,9 @@ class DisturbanceObserver {
   /// The new measurement X^(k): corrects d^ (nothing before the first remember()). False when
   /// the innovation was not finite (d^ kept).
   bool update(const Eigen::Ref<const Eigen::VectorXd>& X) noexcept;
+  /// The last sample had no usable model (a failed step): the next update() does not correct
+  /// d^ (it has no prediction to compare with); d^ is kept.
+  void forget() noexcept { have_model_ = false; }
 
   bool enabled() const { return s_.enabled; }
   /// d^ [N, N, N m]: the generalized force the model lacks, as the plant showed it.

@@ -1,5 +1,9 @@
 #include "control/path_controller.hpp"
 
+#include <stdexcept>
+
+#include <Eigen/Cholesky>
+
 namespace pgpc {
 
 const char* to_string(ControllerStatus status) {
@@ -11,6 +15,7 @@ const char* to_string(ControllerStatus status) {
     case ControllerStatus::kSolverFailed: return "solver_failed";
     case ControllerStatus::kBadInput: return "bad_input";
     case ControllerStatus::kFollowingError: return "following_error";
+    case ControllerStatus::kEncoderFrozen: return "encoder_frozen";
   }
   return "unknown";
 }
@@ -19,11 +24,23 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
                                double Ts) {
   model_ = &model;
   settings_ = settings;
+  if (settings_.criterion == Criterion::kTracking) {
+    if (!(settings_.velocity_samples > 0.0)) {
+      throw std::invalid_argument("velocity_samples must be > 0");
+    }
+    const double scale = settings_.velocity_samples * Ts;
+    settings_.law.velocity_weight = scale * scale;
+  } else {
+    settings_.law.velocity_weight = 0.0;
+  }
   estimator_.configure(model, settings.estimate_tolerance);
   linearizer_.configure(model, settings.design, Ts, settings.fd_step);
   const int n = model.dof(), nu = linearizer_.input_size();
-  law_.configure(settings.law, n, nu);
-  resize_prediction(prediction_, settings.law.horizon, n, nu);
+  law_.configure(settings_.law, n, nu);
+  resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0);
+  observer_.configure(n, settings.observer);
+  B_F_.setZero(2 * n, n);
+  pinv_RtT_.setZero(nu, n);
   X_.setZero(2 * n);
   u_prev_.setZero(nu);
   u_before_.setZero(nu);
@@ -32,39 +49,86 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
 
 void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
   estimator_.reset(x0);
+  observer_.reset();
   u_prev_.setZero();
 }
 
 ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q1,
                                       const Eigen::Ref<const Eigen::VectorXd>& dq1,
                                       const Eigen::Ref<const Eigen::VectorXd>& w,
+                                      const Eigen::Ref<const Eigen::VectorXd>& wv,
                                       ControllerOutput& out) noexcept {
   const int n = model_->dof(), nu = linearizer_.input_size();
   out.u.setZero(nu);
+  out.disturbance.setZero(n);
+  const bool velocities = settings_.law.velocity_weight > 0.0;
   if (q1.size() != model_->arm_count() || dq1.size() != model_->arm_count() ||
-      w.size() != prediction_.f.size() || !q1.allFinite() || !dq1.allFinite() || !w.allFinite()) {
+      w.size() != prediction_.f.size() || !q1.allFinite() || !dq1.allFinite() || !w.allFinite() ||
+      (velocities && (wv.size() != w.size() || !wv.allFinite()))) {
+    observer_.forget();
     return out.status = ControllerStatus::kBadInput;
   }
   if (estimator_.update(q1, dq1) != EstimateStatus::kOk) {
+    observer_.forget();
     return out.status = ControllerStatus::kEstimateFailed;
   }
   out.pose = estimator_.pose();
   out.velocity = estimator_.velocity();
   X_.head(n) = out.pose;
   X_.tail(n) = out.velocity;
+  // The innovation of the sample that ended corrects d^ (X^(k) against the last prediction).
+  if (observer_.enabled()) observer_.update(X_);
   if (linearizer_.linearize(X_, u_prev_, discrete_) != LinearizeStatus::kOk) {
+    observer_.forget();
     return out.status = ControllerStatus::kLinearizeFailed;
   }
-  predict(discrete_, X_, settings_.law.horizon, n, prediction_);
+  predicted_ = discrete_;
+  if (observer_.enabled()) {
+    disturbance_input_matrix();
+    out.disturbance = observer_.disturbance();
+    predicted_.d.noalias() += B_F_ * out.disturbance;
+  }
+  predict(predicted_, X_, settings_.law.horizon, n, prediction_);
   u_before_ = u_prev_;
-  const LawStatus law = law_.solve(prediction_, w, u_prev_, u_all_, out.sqrt_J);
+  const LawStatus law = law_.solve(prediction_, w, wv, u_prev_, u_all_, out.sqrt_J);
   if (law == LawStatus::kFailed || !u_all_.allFinite()) {
+    observer_.forget();
     return out.status = ControllerStatus::kSolverFailed;
   }
   out.u = u_all_.head(nu);
   u_prev_ = out.u;
+  if (observer_.enabled()) observer_.remember(discrete_, B_F_, X_, out.u);
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
+}
+
+void PathController::disturbance_input_matrix() noexcept {
+  // B_F: the ZOH input matrix of a generalized force FM. Two-step: u is FM, B_F = B. Direct:
+  // u is the drive torques, B = B_F R^T T with R^T T (n x m) of full row rank, so
+  // B_F = B (R^T T)^+, (R^T T)^+ = (R^T T)^T (R^T T (R^T T)^T)^-1.
+  if (linearizer_.design() == Design::kTwoStep) {
+    B_F_ = discrete_.B;
+    return;
+  }
+  const ActuationMatrix& RtT = linearizer_.terms().RtT;
+  const int n = model_->dof();
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxDof> gram(n, n);
+  gram.noalias() = RtT * RtT.transpose();
+  Eigen::LLT<Eigen::Ref<decltype(gram)>> llt(gram);
+  ActuationMatrix solved = RtT;  // (R^T T R^T T^T)^-1 R^T T, the transpose of the pseudo-inverse
+  llt.solveInPlace(solved);
+  pinv_RtT_ = solved.transpose();
+  B_F_.noalias() = discrete_.B * pinv_RtT_;
+}
+
+void PathController::predicted_drive_step(Eigen::Ref<Eigen::VectorXd> out) const noexcept {
+  const int n = model_->dof(), m = model_->arm_count();
+  StateVector next(2 * n);
+  next.noalias() = predicted_.A * X_;
+  next.noalias() += predicted_.B * u_prev_;  // u_prev_ is u(k) after step()
+  next += predicted_.d;
+  const PoseVector dx = next.head(n) - X_.head(n);
+  out.noalias() = linearizer_.terms().R.middleRows(n, m) * dx;
 }
 
 }  // namespace pgpc

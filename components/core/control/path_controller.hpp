@@ -4,23 +4,38 @@
 //
 //   measurement (q1, q1') -> StateEstimator -> X^ = [x^, x^']
 //   X^, u(k-1) -> Linearizer -> (6) -> predict -> (7, 8) -> PredictiveLaw -> (11) or (13-16)
+//   X^ -> DisturbanceObserver -> d^ -> f of (7) shifted by B_F d^ at every stage
+//
+// Two criteria (ControllerSettings::criterion):
+//   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
+//   kTracking  the default: (9) plus the planned velocities at the samples, weight
+//              q_v = (velocity_samples Ts)^2 (predictive_law.hpp says why: (9) alone rings at
+//              the sampling frequency), and the disturbance observer on (offset-free action
+//              against the forces the model lacks: friction, rotor inertia, a model error).
 //
 // Ports (the DDS process maps them to topics):
-//   in:  q1 [rad], q1' [rad/s] (m each), w = w(k+1..k+N) [m, rad] (N n)
+//   in:  q1 [rad], q1' [rad/s] (m each), w = w(k+1..k+N) [m, rad] (N n), w' the planned
+//        velocities at the same samples [m/s, rad/s] (N n; read by the tracking criterion)
 //   out: u(k) (n_u), pose and velocity estimates, sqrt(J), status
 // configure() allocates and throws; step() is noexcept and allocates nothing.
 
 #include <Eigen/Core>
 
+#include "control/disturbance_observer.hpp"
 #include "control/linear_model.hpp"
 #include "control/predictive_law.hpp"
 #include "control/state_estimator.hpp"
 
 namespace pgpc {
 
+enum class Criterion { kPaper, kTracking };
+
 struct ControllerSettings {
   Design design = Design::kTwoStep;
-  LawSettings law;
+  LawSettings law;  ///< law.velocity_weight is set by configure() from the criterion
+  Criterion criterion = Criterion::kPaper;
+  double velocity_samples = 0.2;  ///< tracking: q_v = (velocity_samples Ts)^2
+  ObserverSettings observer{false};
   double fd_step = 1e-6;               ///< step of the central-difference check (tests only)
   double estimate_tolerance = 1e-3;    ///< FK residual bound [m]
 };
@@ -35,9 +50,12 @@ enum class ControllerStatus {
   /// Set by the loop, not by step(): the following-error supervision faulted the run
   /// (control/following_error.hpp); u is zero from then on (the safe state).
   kFollowingError,
+  /// Set by the loop: an encoder stopped counting while the drive moved
+  /// (control/frozen_encoder.hpp); the safe state from then on.
+  kEncoderFrozen,
 };
 /// The largest value a ControllerStatus takes (the check of a status read off the wire).
-inline constexpr ControllerStatus kLastControllerStatus = ControllerStatus::kFollowingError;
+inline constexpr ControllerStatus kLastControllerStatus = ControllerStatus::kEncoderFrozen;
 
 const char* to_string(ControllerStatus status);
 inline bool usable(ControllerStatus s) {
@@ -48,6 +66,7 @@ struct ControllerOutput {
   InputVector u;           ///< u(k): FM [N, N, N m] (two-step) or drive torques [N m] (direct)
   PoseVector pose;         ///< x^ [m, m, rad]
   PoseVector velocity;     ///< x^' [m/s, m/s, rad/s]
+  PoseVector disturbance;  ///< d^ [N, N, N m] (zero without the observer)
   double sqrt_J = 0.0;     ///< |c_z| of (16), or sqrt of (9) for the classical law
   ControllerStatus status = ControllerStatus::kOk;
 };
@@ -59,24 +78,38 @@ class PathController {
   void reset(const Eigen::Ref<const Eigen::VectorXd>& x0);
   ControllerStatus step(const Eigen::Ref<const Eigen::VectorXd>& q1,
                         const Eigen::Ref<const Eigen::VectorXd>& dq1,
-                        const Eigen::Ref<const Eigen::VectorXd>& w, ControllerOutput& out) noexcept;
+                        const Eigen::Ref<const Eigen::VectorXd>& w,
+                        const Eigen::Ref<const Eigen::VectorXd>& wv, ControllerOutput& out) noexcept;
 
   int input_size() const { return linearizer_.input_size(); }
   int horizon() const { return settings_.law.horizon; }
   const ControllerSettings& settings() const { return settings_; }
+  /// The drives' motion over the coming sample the model predicts, R_q1 (x^(k+1) - x^(k)) with
+  /// x^(k+1) from (6) and u(k) (m) [rad]; after a usable step(). No heap allocation.
+  void predicted_drive_step(Eigen::Ref<Eigen::VectorXd> out) const noexcept;
   /// R^T T at the last estimate (what the allocator needs in the two-step design).
   const ActuationMatrix& actuation() const { return linearizer_.terms().RtT; }
+  /// (6) at the last estimate, as linearised (without the disturbance estimate).
   const DiscreteModel& discrete_model() const { return discrete_; }
+  /// (6) the prediction used: d shifted by B_F d^ (equal to discrete_model() without observer).
+  const DiscreteModel& predicted_model() const { return predicted_; }
+  const DisturbanceObserver& observer() const { return observer_; }
   const Prediction& prediction() const { return prediction_; }
   /// u(k-1) as the last step() used it (the smoothing term's d0), for re-solving its problem.
   const InputVector& input_before_step() const { return u_before_; }
 
  private:
+  void disturbance_input_matrix() noexcept;  ///< B_F_ at the last linearisation
+
   const RobotModel* model_ = nullptr;
   ControllerSettings settings_;
   StateEstimator estimator_;
   Linearizer linearizer_;
   DiscreteModel discrete_;
+  DiscreteModel predicted_;
+  DisturbanceObserver observer_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof> B_F_;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxInput, kMaxDof> pinv_RtT_;
   Prediction prediction_;
   PredictiveLaw law_;
   StateVector X_;

@@ -5,9 +5,11 @@
 
 namespace pgpc {
 
-void resize_prediction(Prediction& p, int horizon, int outputs, int inputs) {
+void resize_prediction(Prediction& p, int horizon, int outputs, int inputs, bool velocities) {
   p.f.setZero(horizon * outputs);
   p.G.setZero(horizon * outputs, horizon * inputs);
+  p.fv.setZero(velocities ? horizon * outputs : 0);
+  p.Gv.setZero(velocities ? horizon * outputs : 0, velocities ? horizon * inputs : 0);
 }
 
 void predict(const DiscreteModel& m, const Eigen::Ref<const Eigen::VectorXd>& X, int horizon,
@@ -21,9 +23,12 @@ void predict(const DiscreteModel& m, const Eigen::Ref<const Eigen::VectorXd>& X,
     next.noalias() = m.A * Xj;
     Xj = next + m.d;
     out.f.segment(j * n, n) = Xj.head(n);
-    // C A^j B fills the j-th block sub-diagonal of the Toeplitz G.
+    const bool velocities = out.fv.size() > 0;
+    if (velocities) out.fv.segment(j * n, n) = Xj.segment(n, n);
+    // C A^j B fills the j-th block sub-diagonal of the Toeplitz G (C' A^j B that of G_v).
     for (int i = 0; i + j < horizon; ++i) {
       out.G.block((i + j) * n, i * nu, n, nu) = ApB.topRows(n);
+      if (velocities) out.Gv.block((i + j) * n, i * nu, n, nu) = ApB.middleRows(n, n);
     }
     next_B.noalias() = m.A * ApB;
     ApB = next_B;
@@ -34,6 +39,7 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
   if (settings.horizon < 1) throw std::invalid_argument("horizon must be >= 1");
   if (!(settings.lambda >= 0.0)) throw std::invalid_argument("lambda must be >= 0");
   if (!(settings.smoothing >= 0.0)) throw std::invalid_argument("smoothing must be >= 0");
+  if (!(settings.velocity_weight >= 0.0)) throw std::invalid_argument("velocity_weight must be >= 0");
   s_ = settings;
   nu_ = inputs;
   ny_ = settings.horizon * outputs;
@@ -45,27 +51,36 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
   llt_.compute(identity);
   eig_.compute(identity);
   eig_tmp_.setZero(nu_all_);
-  const int rows = ny_ + (s_.lambda > 0.0 ? nu_all_ : 0) + (s_.smoothing > 0.0 ? nu_all_ : 0);
+  const int rows = ny_ + (s_.velocity_weight > 0.0 ? ny_ : 0) + (s_.lambda > 0.0 ? nu_all_ : 0) +
+                   (s_.smoothing > 0.0 ? nu_all_ : 0);
   stacked_.setZero(std::max(rows, nu_all_), nu_all_ + 1);
   householder_.setZero(stacked_.rows());
   row_tmp_.setZero(nu_all_ + 1);
   residual_.setZero(std::max(ny_, nu_all_));
+  cod_ = Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>(nu_all_, nu_all_);
 }
 
 LawStatus PredictiveLaw::solve(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+                               const Eigen::Ref<const Eigen::VectorXd>& wv,
                                const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
-  return s_.solver == Solver::kClassical ? solve_classical(p, w, u_prev, u_all, sqrt_J)
-                                         : solve_square_root(p, w, u_prev, u_all, sqrt_J);
+  return s_.solver == Solver::kClassical ? solve_classical(p, w, wv, u_prev, u_all, sqrt_J)
+                                         : solve_square_root(p, w, wv, u_prev, u_all, sqrt_J);
 }
 
 double PredictiveLaw::criterion_root(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                     const Eigen::Ref<const Eigen::VectorXd>& wv,
                                      const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                      const Eigen::Ref<const Eigen::VectorXd>& u_all) noexcept {
   auto e = residual_.head(ny_);
   e.noalias() = p.G * u_all;
   e += p.f - w;
   double J = e.squaredNorm() + s_.lambda * u_all.squaredNorm();
+  if (s_.velocity_weight > 0.0) {
+    e.noalias() = p.Gv * u_all;
+    e += p.fv - wv;
+    J += s_.velocity_weight * e.squaredNorm();
+  }
   if (s_.smoothing > 0.0) {
     double dj = (u_all.head(nu_) - u_prev).squaredNorm();
     for (int i = 1; i < s_.horizon; ++i) {
@@ -77,6 +92,7 @@ double PredictiveLaw::criterion_root(const Prediction& p, const Eigen::Ref<const
 }
 
 LawStatus PredictiveLaw::solve_classical(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                         const Eigen::Ref<const Eigen::VectorXd>& wv,
                                          const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                          Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
   // (11) with smoothing: (G^T G + lambda I + mu D^T D) u = G^T (w - f) + mu D^T d0.
@@ -85,6 +101,12 @@ LawStatus PredictiveLaw::solve_classical(const Prediction& p, const Eigen::Ref<c
   auto e = residual_.head(ny_);
   e = w - p.f;
   rhs_.noalias() = p.G.transpose() * e;
+  if (s_.velocity_weight > 0.0) {
+    // + q_v (G_v^T G_v u - G_v^T (w' - f_v))
+    H_.noalias() += s_.velocity_weight * (p.Gv.transpose() * p.Gv);
+    e = wv - p.fv;
+    rhs_.noalias() += s_.velocity_weight * (p.Gv.transpose() * e);
+  }
   if (s_.smoothing > 0.0) {
     // D^T D is block tridiagonal: 2I on the diagonal (I in the last block), -I beside it.
     const double mu = s_.smoothing;
@@ -115,7 +137,7 @@ LawStatus PredictiveLaw::solve_classical(const Prediction& p, const Eigen::Ref<c
   } else {
     status = pseudo_inverse_solve(u_all);
   }
-  sqrt_J = criterion_root(p, w, u_prev, u_all);
+  sqrt_J = criterion_root(p, w, wv, u_prev, u_all);
   return status;
 }
 
@@ -137,15 +159,23 @@ LawStatus PredictiveLaw::pseudo_inverse_solve(Eigen::Ref<Eigen::VectorXd> u_all)
 
 LawStatus PredictiveLaw::solve_square_root(const Prediction& p,
                                            const Eigen::Ref<const Eigen::VectorXd>& w,
+                                           const Eigen::Ref<const Eigen::VectorXd>& wv,
                                            const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                            Eigen::Ref<Eigen::VectorXd> u_all,
                                            double& sqrt_J) noexcept {
-  // (14)-(15): stack A = [G; sqrt(lambda) I; sqrt(mu) D], b = [w - f; 0; sqrt(mu) d0].
+  // (14)-(15): stack A = [G; sqrt(q_v) G_v; sqrt(lambda) I; sqrt(mu) D],
+  // b = [w - f; sqrt(q_v) (w' - f_v); 0; sqrt(mu) d0].
   const int cols = nu_all_;
   stacked_.setZero();
   stacked_.topLeftCorner(ny_, cols) = p.G;
   stacked_.col(cols).head(ny_) = w - p.f;
   int row = ny_;
+  if (s_.velocity_weight > 0.0) {
+    const double r = std::sqrt(s_.velocity_weight);
+    stacked_.block(row, 0, ny_, cols) = r * p.Gv;
+    stacked_.col(cols).segment(row, ny_) = r * (wv - p.fv);
+    row += ny_;
+  }
   if (s_.lambda > 0.0) {
     stacked_.block(row, 0, cols, cols).diagonal().setConstant(std::sqrt(s_.lambda));
     row += cols;
@@ -184,17 +214,24 @@ LawStatus PredictiveLaw::solve_square_root(const Prediction& p,
     block.noalias() -= v * tmp;
     max_diag = std::max(max_diag, std::abs(alpha));
   }
-  // Rank check on the triangle; a singular R (lambda = mu = 0 with redundant inputs) has no
-  // unique solution: the minimum-norm one comes from the pseudo-inverse.
+  // Rank check on the triangle (the configured tolerance is on the eigenvalues of the normal
+  // matrix, so on R's diagonal it is its square root). A singular R (lambda = mu = 0 with
+  // redundant inputs) has no unique solution: the minimum-norm one is that of R u = c1 (Q is
+  // orthogonal, so min |A u - b| and min |R u - c1| have the same solutions), found by a
+  // complete orthogonal decomposition of R. The normal matrix is never formed on this route.
+  const double cut = std::sqrt(s_.pinv_tolerance) * max_diag;
   for (int j = 0; j < cols; ++j) {
-    if (!(std::abs(stacked_(j, j)) > 1e-13 * max_diag)) {
-      H_.noalias() = p.G.transpose() * p.G;
-      auto e = residual_.head(ny_);
-      e = w - p.f;
-      rhs_.noalias() = p.G.transpose() * e;
-      const LawStatus status = pseudo_inverse_solve(u_all);
-      sqrt_J = criterion_root(p, w, u_prev, u_all);
-      return status;
+    if (!(std::abs(stacked_(j, j)) > cut)) {
+      cod_.setThreshold(std::sqrt(s_.pinv_tolerance));
+      cod_.compute(stacked_.topLeftCorner(cols, cols).triangularView<Eigen::Upper>().toDenseMatrix());
+      u_all = cod_.solve(stacked_.col(cols).head(cols));
+      if (!u_all.allFinite()) {
+        u_all.setZero();
+        sqrt_J = std::numeric_limits<double>::quiet_NaN();
+        return LawStatus::kFailed;
+      }
+      sqrt_J = criterion_root(p, w, wv, u_prev, u_all);
+      return LawStatus::kPseudoInverse;
     }
   }
   u_all = stacked_.col(cols).head(cols);

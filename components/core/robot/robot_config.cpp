@@ -14,7 +14,7 @@ namespace {
 const std::vector<std::string>& arm_keys() {
   static const std::vector<std::string> keys = {
       "base", "attachment", "l1", "l2", "m1", "m2", "r1", "r2", "I1", "I2",
-      "elbow", "rotor_inertia", "gear_ratio", "torque_limit"};
+      "elbow", "rotor_inertia", "gear_ratio", "torque_limit", "encoder_counts"};
   return keys;
 }
 
@@ -53,6 +53,10 @@ ArmDescription read_arm(const ConfigNode& a, PlatformKind kind) {
   arm.rotor_inertia = a.non_negative("rotor_inertia", 0.0);
   arm.gear_ratio = a.positive("gear_ratio", 1.0);
   arm.torque_limit = a.positive("torque_limit");
+  arm.encoder_counts = a.integer("encoder_counts", 0);
+  if (arm.encoder_counts < 0 || arm.encoder_counts > (1 << 30)) {
+    a.fail("encoder_counts", "must be in [0, 2^30] (0: not known)");
+  }
   a.finish();
   return arm;
 }

@@ -38,6 +38,9 @@ struct ArmDescription {
   double rotor_inertia = 0.0;  ///< motor rotor inertia, motor side [kg m^2]
   double gear_ratio = 1.0;     ///< motor angle / joint angle [-]
   double torque_limit = 0.0;   ///< |drive torque| bound at the joint (output side) [N m]
+  /// Encoder counts per motor revolution (0: not known); the joint-side step is
+  /// 2 pi / (counts gear_ratio). The supervision's frozen-encoder check needs it.
+  int encoder_counts = 0;
   Eigen::Vector2d p_PC = Eigen::Vector2d::Zero();  ///< attachment point in the platform frame [m]
 };
 

@@ -53,6 +53,13 @@ void read_encoder(const ConfigNode& node, EncoderModel& out) {
   const int seed = node.integer("seed", static_cast<int>(out.seed));
   if (seed < 0) node.fail("seed", "must be >= 0, got " + std::to_string(seed));
   out.seed = static_cast<std::uint64_t>(seed);
+  if (node.has("freeze")) {
+    const ConfigNode f = node.child("freeze");
+    out.freeze_drive = f.integer("drive");
+    if (out.freeze_drive < 0 || out.freeze_drive >= 8) f.fail("drive", "must be in [0, 7]");
+    out.freeze_at = f.non_negative("at", 0.0);
+    f.finish();
+  }
   node.finish();
 }
 

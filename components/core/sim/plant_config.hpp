@@ -61,6 +61,11 @@ struct EncoderModel {
   double angle_noise = 0.0;     ///< standard deviation at the joint [rad]
   double velocity_noise = 0.0;  ///< standard deviation at the joint [rad/s]
   std::uint64_t seed = 1;       ///< of the std::mt19937_64 the noise is drawn from
+  /// Fault injection (tests of the supervision): from plant time freeze_at [s] on, drive
+  /// freeze_drive's encoder reads the angle it read last (and velocity 0), as a stuck counter
+  /// does. freeze_drive < 0: off.
+  int freeze_drive = -1;
+  double freeze_at = 0.0;
 };
 
 /// Most RK4 sub-steps per sample accepted: a bound on one step's cost (the stiffest shipped

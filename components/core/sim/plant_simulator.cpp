@@ -160,6 +160,7 @@ void PlantSimulator::configure(const RobotModel& model, const PlantConfig& confi
   spare_gaussian_ = 0.0;
   sample_ = 0;
   torque_limited_count_ = non_finite_count_ = constraint_drift_count_ = 0;
+  frozen_reading_valid_ = false;
 
   try {
     set_state(x0, Eigen::VectorXd::Zero(n_));
@@ -461,6 +462,16 @@ void PlantSimulator::measure(Eigen::Ref<Eigen::VectorXd> q1, Eigen::Ref<Eigen::V
     q1(i) += e.angle_noise * gaussian();
     dq1(i) += e.velocity_noise * gaussian();
     if (resolution_(i) > 0.0) q1(i) = resolution_(i) * std::round(q1(i) / resolution_(i));
+  }
+  // A stuck counter: the reading of the moment it froze, velocity 0.
+  const int frozen = e.freeze_drive;
+  if (frozen >= 0 && frozen < m_ && time() >= e.freeze_at) {
+    if (!frozen_reading_valid_) {
+      frozen_reading_ = q1(frozen);
+      frozen_reading_valid_ = true;
+    }
+    q1(frozen) = frozen_reading_;
+    dq1(frozen) = 0.0;
   }
 }
 

@@ -212,6 +212,8 @@ class PlantSimulator {
   double spare_gaussian_ = 0.0;
 
   std::uint64_t sample_ = 0;
+  bool frozen_reading_valid_ = false;  // encoder.freeze: the reading held
+  double frozen_reading_ = 0.0;
   int torque_limited_count_ = 0;
   int non_finite_count_ = 0;
   int constraint_drift_count_ = 0;
