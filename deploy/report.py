@@ -10,8 +10,11 @@ Runs, each as the four DDS processes plus the recorder, started by deploy/launch
   fig4   lockstep, ideal plant, smoothing, lambda = 5e-8    (paper: max error 2.02 mm)
   fig5   realtime, with_drives plant, lambda = 1e-10, slow  (paper: higher errors than simulated)
   fig5_ideal  the same settings on the ideal plant in lockstep (the simulated counterpart)
-plus two comparisons made with gpc_offline: the classical vs square-root law on the Fig. 3a run
-(max difference of u, time per solve) and the direct vs two-step design.
+plus comparisons made with gpc_offline: the classical vs square-root law on the Fig. 3a run
+(max difference of u, time per solve), the direct vs two-step design, the tracking criterion
+(the default) against the paper's (9) on the default path with a 3 s dwell (sampled and
+intersample error, ringing at rest), and the disturbance observer on and off (model error,
+drives plant).
 Exit code 0 when every run completed and the paper's relations hold; 1 otherwise.
 """
 
@@ -53,6 +56,168 @@ def fmt_len(m):
     if m >= 1e-6:
         return "%.3g um" % (m * 1e6)
     return "%.3g nm" % (m * 1e9)
+
+
+def rest_measure(run_dir, Ts=0.01):
+    """From 0.3 s after the reference comes to rest: the largest torque change per sample over
+    the drive's peak |tau|, and the sign changes beyond the deadband (1e-4 of the peak)."""
+    import csv
+    with open(os.path.join(run_dir, "log.csv")) as f:
+        rows = list(csv.DictReader(f))
+    tau = [k for k in rows[0] if k.startswith("tau_")]
+    ref = [k for k in rows[0] if k.startswith("ref_")]
+    rest = 0
+    for i in range(1, len(rows)):
+        if any(rows[i][k] != rows[i - 1][k] for k in ref):
+            rest = i
+    start = rest + int(round(0.3 / Ts))
+    peak = {k: max(abs(float(r[k])) for r in rows) or 1.0 for k in tau}
+    step, changes = 0.0, 0
+    for i in range(start + 1, len(rows)):
+        for k in tau:
+            a, b = float(rows[i - 1][k]), float(rows[i][k])
+            step = max(step, abs(b - a) / peak[k])
+            band = 1e-4 * peak[k]
+            if abs(a) > band and abs(b) > band and (a > 0) != (b > 0):
+                changes += 1
+    return step, changes
+
+
+def offline_variant(binary, out, name, controller, plant, trajectory, extra_plant=""):
+    """gpc_offline on a deployment of the laboratory robot written for it; its results dir."""
+    d = os.path.join(out, "variants", name)
+    os.makedirs(d, exist_ok=True)
+    deploy = os.path.join(d, "deploy.yaml")
+    with open(deploy, "w") as f:
+        f.write("name: %s\nTs: 0.01\ntiming: lockstep\nrobot: %s\n"
+                "dds: {domain_id: 0, qos_profiles: %s}\nprocesses:\n"
+                "  trajectory_planner: {config: %s}\n  gpc_controller: {config: %s}\n"
+                "  drive_allocator: {config: %s}\n"
+                "  plant: {component: plant_simulator, config: %s%s}\n" % (
+                    name, os.path.join(ROOT, "config/robots/planar_4rrr.yaml"),
+                    os.path.join(ROOT, "deploy/qos/profiles.xml"), trajectory, controller, controller,
+                    plant, extra_plant))
+    run([os.path.join(binary, "gpc_offline"), "--deploy", deploy, "--out", os.path.join(d, "out"),
+         "--quiet"], stdout=subprocess.DEVNULL)
+    return os.path.join(d, "out")
+
+
+def variant_controller(out, name, base, replace):
+    """A controller file: the shipped `base` with the (old, new) text replacements applied."""
+    with open(os.path.join(ROOT, "config/controllers", base)) as f:
+        text = f.read()
+    for old, new in replace:
+        if old not in text:
+            raise SystemExit("report: %s no longer contains %r" % (base, old))
+        text = text.replace(old, new)
+    path = os.path.join(out, "variants", name + ".yaml")
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def criteria_and_observer(binary, out):
+    """The REPORT.md sections comparing the criteria and the observer; (lines, checks)."""
+    os.makedirs(os.path.join(out, "variants"), exist_ok=True)
+    with open(os.path.join(ROOT, "config/trajectories/default.yaml")) as f:
+        traj = f.read().replace("name: default", "name: default_dwell") + "  - {type: dwell, duration: 3.0}\n"
+    trajectory = os.path.join(out, "variants", "default_dwell.yaml")
+    with open(trajectory, "w") as f:
+        f.write(traj)
+    ideal = os.path.join(ROOT, "config/plants/ideal.yaml")
+    default = os.path.join(ROOT, "config/controllers/default.yaml")
+    ab = [("  antibacklash: false", "  antibacklash: true\n  signs: [1, -1, 1, -1]\n  tau_min: 0.5")]
+    paper = [("criterion: tracking ", "criterion: paper    "), ("  velocity_samples: 0.2", "#"),
+             ("  observer: {enabled: true, gain: 1.0}", "#")]
+    direct = [("design: two_step ", "design: direct   ")]
+    no_obs = [("observer: {enabled: true, gain: 1.0}", "observer: {enabled: false}")]
+    pairs = [("two-step", []), ("two-step, antibacklash", ab), ("direct", direct)]
+    lines = ["", "## The tracking criterion (default) against the paper's (9)", "",
+             "The laboratory robot, the default path with a 3 s dwell appended, ideal plant, "
+             "lambda = 1e-12, N = 10, lockstep (`gpc_offline`). At rest: from 0.3 s after the "
+             "reference stops; a sign change counts beyond 1e-4 of the drive's peak |tau|.", "",
+             "| design | criterion | max error (samples) | max error (between samples) | ratio | "
+             "largest torque change at rest / peak | sign changes at rest | peak torque increment |",
+             "|---|---|---|---|---|---|---|---|"]
+    checks = []
+    for label, extra in pairs:
+        res = {}
+        for crit, rep in (("tracking", []), ("paper", paper)):
+            name = "%s_%s" % (label.replace(", ", "_").replace("-", "_"), crit)
+            ctrl = variant_controller(out, name, "default.yaml", extra + rep)
+            d = offline_variant(binary, out, name, ctrl, ideal, trajectory)
+            if not os.path.exists(os.path.join(d, "summary.json")):
+                lines.append("| %s | %s | run failed | | | | | |" % (label, crit))
+                continue
+            s, o = load(os.path.join(d, "summary.json")), load(os.path.join(d, "offline.json"))
+            step, changes = rest_measure(d)
+            res[crit] = (s, o, step, changes)
+            lines.append("| %s | %s | %s | %s | %.2f | %.2g | %d | %.3g N m |" % (
+                label, crit, fmt_len(s["max_tracking_error_m"]), fmt_len(o["max_intersample_error_m"]),
+                o["max_intersample_error_m"] / s["max_tracking_error_m"], step, changes,
+                s["max_abs_torque_increment_Nm"]))
+        if len(res) == 2:
+            s, o, step, changes = res["tracking"]
+            checks.append(("%s: the tracking criterion settles at rest (change <= 1e-4 of peak, no "
+                           "sign change), between samples within 3x, within 2x of (9)'s error" % label,
+                           step <= 1e-4 and changes == 0 and
+                           o["max_intersample_error_m"] <= 3 * s["max_tracking_error_m"] and
+                           s["max_tracking_error_m"] <= 2 * res["paper"][0]["max_tracking_error_m"]))
+    lines += ["", "Why velocities: (9) weighs the pose only at the samples, and with lambda = 1e-12 "
+              "its optimum swings the platform between them, so the torques alternate at 50 Hz for "
+              "as long as the robot rests. An increment weight that stops it (mu >= 1e-10) costs "
+              "about 7x the error; a terminal velocity weight settles more slowly. The planned "
+              "velocities at every sample, weighted (0.2 Ts)^2, remove the freedom at no cost in "
+              "error (config/controllers/default.yaml)."]
+
+    lines += ["", "## Offset-free action: the disturbance observer on and off", "",
+              "Default controller, default path with the dwell, lockstep.", "",
+              "| plant | controller | observer | max error | max estimate error | limit hits | "
+              "sign changes at rest | verdict |", "|---|---|---|---|---|---|---|---|"]
+    with open(os.path.join(ROOT, "config/plants/with_drives.yaml")) as f:
+        drives = f.read()
+    import re
+    no_backlash = re.sub(r"backlash: [0-9.e+-]+", "backlash: 0.0", drives)
+    clean = re.sub(r"encoder:\n(  .*\n)+", "encoder:\n  counts_per_revolution: 0\n  angle_noise: 0.0\n"
+                   "  velocity_noise: 0.0\n", no_backlash)
+    plants = []
+    for pname, text in (("drives_no_backlash", no_backlash), ("drives_no_backlash_clean", clean)):
+        path = os.path.join(out, "variants", pname + ".yaml")
+        with open(path, "w") as f:
+            f.write(text)
+        plants.append(path)
+    drives_plant = os.path.join(ROOT, "config/plants/with_drives.yaml")
+    cases = [("ideal", ideal, "", "default", []),
+             ("ideal, links +20 %, payload 0.5 kg (plant only)", ideal,
+              ", model_error: {link_mass_scale: 1.2, payload: {mass: 0.5}}", "default", []),
+             ("with_drives, no backlash, no quantisation or noise", plants[1], "", "default", []),
+             ("with_drives, no backlash", plants[0], "", "default", []),
+             ("with_drives", drives_plant, "", "default + antibacklash", ab)]
+    for label, plant, extra_plant, ctrl_label, ctrl_rep in cases:
+        for obs, rep in (("on", []), ("off", no_obs)):
+            name = "observer_%s_%s_%s" % (obs, re.sub(r"[^a-z0-9]+", "_", label), len(ctrl_rep))
+            ctrl = variant_controller(out, name, "default.yaml", ctrl_rep + rep)
+            d = offline_variant(binary, out, name, ctrl, plant, trajectory, extra_plant)
+            if not os.path.exists(os.path.join(d, "summary.json")):
+                lines.append("| %s | %s | %s | run failed | | | | |" % (label, ctrl_label, obs))
+                continue
+            s = load(os.path.join(d, "summary.json"))
+            _, changes = rest_measure(d)
+            lines.append("| %s | %s | %s | %s | %s | %d | %d | %s |" % (
+                label, ctrl_label, obs, fmt_len(s["max_tracking_error_m"]),
+                fmt_len(s["max_estimate_error_m"]), s["limit_hit_samples"], changes,
+                "passed" if s["passed"] else s["verdict"]))
+    lines += ["", "The encoders read the motor side, so the gears' twist (here about 9 um at the "
+              "platform) is in the estimate error, and no estimate from them removes it; the "
+              "encoder noise makes the lambda = 1e-12 law dither at rest (the sign changes of the "
+              "last row), with or without the observer. The model error is an inertia error, "
+              "proportional to the acceleration, which a constant-force estimate follows a sample "
+              "late: the observer removes about 85 % of it, not all. With the gear play the "
+              "default lambda = 1e-12 law with antibacklash is not a tuning for this plant (it "
+              "loses the path); config/controllers/fig5.yaml is (lambda = 1e-10, smoothing), and "
+              "the observer, a linear estimate, does not help against the play's nonlinearity."]
+    return lines, checks
 
 
 def main():
@@ -111,6 +276,7 @@ def main():
 
     # The paper's relations.
     checks = []
+    variant_lines, variant_checks = criteria_and_observer(args.bin, out)
 
     def check(text, ok):
         checks.append((text, bool(ok)))
@@ -139,6 +305,8 @@ def main():
                                 s[name].get("verdict", "?")), s[name].get("passed", False))
     for f in failures:
         check(f, False)
+    for text, ok in variant_checks:
+        check(text, ok)
 
     lines = ["# Reproducing the paper's figures", "",
              "Generated by `deploy/run report` (`deploy/report.py`). Every run is the four DDS processes "
@@ -205,6 +373,7 @@ def main():
                       direct["max_abs_torque_Nm"], direct["max_abs_torque_increment_Nm"],
                       direct["torque_sign_changes"]),
                   "", "Both at lambda = 1e-12, N = 10, on the ideal plant (the direct run offline)."]
+    lines += variant_lines
 
     lines += ["", "## Where the numbers differ from the paper, and why", "",
               "- Robot and trajectory: the paper publishes neither its robot's dimensions and masses "

@@ -151,7 +151,8 @@ int main(int argc, char** argv) {
     const auto& s = r.summary;
     std::printf(
         "gpc_offline: %s on %s, trajectory %s, plant %s\n"
-        "  design %s, solver %s, N = %d, lambda = %g, smoothing = %g, Ts = %g s, antibacklash %s\n"
+        "  design %s, solver %s, criterion %s, observer %s, N = %d, lambda = %g, smoothing = %g,\n"
+        "  Ts = %g s, antibacklash %s\n"
         "  samples                 %lld\n"
         "  max tracking error      %.4g um   (rms %.4g um; between samples %.4g um)\n"
         "  max orientation error   %.4g mrad\n"
@@ -165,7 +166,8 @@ int main(int argc, char** argv) {
         "  verdict                 %s\n"
         "  results in %s\n",
         r.info.controller.c_str(), r.info.robot.c_str(), r.info.trajectory.c_str(),
-        r.info.plant.c_str(), r.info.design.c_str(), r.info.solver.c_str(), r.info.horizon,
+        r.info.plant.c_str(), r.info.design.c_str(), r.info.solver.c_str(),
+        r.info.criterion.c_str(), r.info.observer ? "on" : "off", r.info.horizon,
         r.info.lambda, r.info.smoothing, r.info.Ts, r.info.antibacklash ? "on" : "off", s.samples,
         s.max_tracking_error_m * 1e6, s.rms_tracking_error_m * 1e6, r.max_intersample_error_m * 1e6,
         s.max_orientation_error_rad * 1e3, s.max_estimate_error_m * 1e6, s.max_abs_torque_Nm,
