@@ -1,5 +1,7 @@
 #include "dds/node.hpp"
 
+#include "config/atomic_file.hpp"
+
 #include "config/json_text.hpp"
 
 #include <sched.h>
@@ -9,6 +11,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -17,6 +20,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "config/config_node.hpp"
 
@@ -132,6 +136,10 @@ int run(const Component& component, int argc, char** argv,
     std::fputs(usage(component).c_str(), stderr);
     return kExitUsage;
   }
+  // The launcher reads stdout and stderr through pipes. If it dies, a write to them must not
+  // kill the process (SIGPIPE's default) before it has stopped cleanly (drives disabled, files
+  // closed): the write fails with EPIPE and the line is lost, nothing else.
+  std::signal(SIGPIPE, SIG_IGN);
   try {
     dds::install_signal_handlers();
   } catch (const std::exception& e) {
@@ -490,8 +498,7 @@ void Node::write_stats(int exit_code) const {
   if (command_line_.out_dir.empty()) return;
   std::filesystem::create_directories(command_line_.out_dir);
   const std::string path = command_line_.out_dir + "/" + component_.name + ".json";
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write");
+  std::ostringstream out;
   const ComponentState state = status_ ? status_->state() : STATE_STOPPED;
   std::string fault;
   {
@@ -523,7 +530,7 @@ void Node::write_stats(int exit_code) const {
     out << "}}";
   }
   out << "\n}\n";
-  if (!out) throw std::runtime_error(path + ": write failed");
+  write_file_atomically(path, out.str());
 }
 
 }  // namespace pgpc::node

@@ -15,10 +15,11 @@
 #include <exception>
 #include <filesystem>
 #include <stdexcept>
-#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "config/atomic_file.hpp"
 #include "config/json_text.hpp"
 #include "offline_loop.hpp"
 
@@ -43,7 +44,7 @@ double percentile(std::vector<double> v, double p) {
 }
 
 void write_timing(const std::string& path, const pgpc::LoopResult& r) {
-  std::ofstream out(path);
+  std::ostringstream out;
   const auto line = [&](const char* name, const std::vector<double>& v, bool last) {
     out << "  \"" << name << "\": {\"p50_us\": " << percentile(v, 0.5)
         << ", \"p99_us\": " << percentile(v, 0.99)
@@ -54,22 +55,23 @@ void write_timing(const std::string& path, const pgpc::LoopResult& r) {
   line("allocator_step", r.allocator_step_us, false);
   line("plant_step", r.plant_step_us, true);
   out << "}\n";
+  pgpc::write_file_atomically(path, out.str());
 }
 
 /// What only the single-process loop can measure (it has the plant and the trajectory): kept
 /// out of summary.json, which the DDS run must match byte for byte.
 void write_offline_json(const std::string& path, const pgpc::LoopResult& r) {
-  std::ofstream out(path);
+  std::ostringstream out;
   out << "{\n  \"max_intersample_error_m\": " << pgpc::json_number(r.max_intersample_error_m)
       << ",\n  \"max_intersample_orientation_error_rad\": "
       << pgpc::json_number(r.max_intersample_orientation_error_rad)
       << ",\n  \"max_sampled_error_m\": " << pgpc::json_number(r.summary.max_tracking_error_m)
       << "\n}\n";
-  if (!out) throw std::runtime_error(path + ": write failed");
+  pgpc::write_file_atomically(path, out.str());
 }
 
 void write_law_comparison(const std::string& path, const pgpc::LoopResult::LawComparison& c) {
-  std::ofstream out(path);
+  std::ostringstream out;
   out << "{\n  \"samples\": " << c.relative_difference.size()
       << ",\n  \"max_relative_difference\": " << percentile(c.relative_difference, 1.0)
       << ",\n  \"median_relative_difference\": " << percentile(c.relative_difference, 0.5)
@@ -82,6 +84,7 @@ void write_law_comparison(const std::string& path, const pgpc::LoopResult::LawCo
               percentile(c.relative_difference, 1.0), percentile(c.relative_difference, 0.5),
               percentile(c.condition, 1.0), percentile(c.classical_us, 0.5),
               percentile(c.square_root_us, 0.5));
+  pgpc::write_file_atomically(path, out.str());
 }
 
 /// "never" or "in 127 of 571 samples (22.2 %); sign infeasible in 3".

@@ -1,9 +1,15 @@
 #include "run_log.hpp"
 
+#include "config/atomic_file.hpp"
 #include "config/json_text.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -127,21 +133,85 @@ void RunLog::judge(RunSummary& s) {
 }
 
 namespace {
-void header(std::ostream& out, const char* name, Eigen::Index count) {
-  for (Eigen::Index i = 0; i < count; ++i) out << ',' << name << i;
+void header(std::string& out, const char* name, Eigen::Index count) {
+  for (Eigen::Index i = 0; i < count; ++i) out += ',' + std::string(name) + std::to_string(i);
 }
-void values(std::ostream& out, const Eigen::VectorXd& v, Eigen::Index count) {
+void number(std::string& out, double v) {
   char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  out += buf;
+}
+void values(std::string& out, const Eigen::VectorXd& v, Eigen::Index count) {
   for (Eigen::Index i = 0; i < count; ++i) {
-    if (i < v.size()) {
-      std::snprintf(buf, sizeof buf, "%.17g", v(i));
-      out << ',' << buf;
-    } else {
-      out << ',';
-    }
+    out += ',';
+    if (i < v.size()) number(out, v(i));
   }
 }
+
 }  // namespace
+
+std::string RunLog::csv_header(Eigen::Index n, Eigen::Index m) {
+  std::string out = "k,t";
+  header(out, "ref_", n);
+  header(out, "true_", n);
+  header(out, "est_", n);
+  header(out, "fm_", n);
+  header(out, "tau_", m);
+  out += ",sqrt_j,controller_status,allocation_status,lost_sign\n";
+  return out;
+}
+
+void RunLog::append_csv_row(std::string& out, const LogRow& r, Eigen::Index n, Eigen::Index m) {
+  out += std::to_string(r.k);
+  out += ',';
+  number(out, r.t);
+  values(out, r.reference, n);
+  values(out, r.true_pose, n);
+  values(out, r.estimate, n);
+  values(out, r.FM, n);
+  values(out, r.torque, m);
+  out += ',';
+  number(out, r.sqrt_J);
+  out += ',' + r.controller_status + ',' + r.allocation_status + ',' + lost_sign_text(r.lost_sign) + '\n';
+}
+
+
+CsvStream::~CsvStream() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void CsvStream::open(const std::string& path, Eigen::Index n, Eigen::Index m) {
+  path_ = path;
+  n_ = n;
+  m_ = m;
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(path + ": cannot write (" + std::strerror(errno) + ")");
+  buffer_ = RunLog::csv_header(n, m);
+  flush();
+}
+
+void CsvStream::add(const LogRow& row) {
+  RunLog::append_csv_row(buffer_, row, n_, m_);
+  ++rows_;
+}
+
+void CsvStream::flush() {
+  if (fd_ < 0 || buffer_.empty()) return;
+  // One write of whole lines: a process killed after it leaves whole rows only.
+  if (!write_all(fd_, buffer_.data(), buffer_.size())) {
+    throw std::runtime_error(path_ + ": write failed (" + std::strerror(errno) + ")");
+  }
+  buffer_.clear();
+}
+
+void CsvStream::close() {
+  flush();
+  if (fd_ >= 0) {
+    ::fsync(fd_);
+    ::close(fd_);
+    fd_ = -1;
+  }
+}
 
 std::string lost_sign_text(std::uint32_t mask) {
   std::string out;
@@ -162,31 +232,11 @@ std::uint32_t parse_lost_sign(const std::string& text) {
 }
 
 void RunLog::write_csv(const std::string& path) const {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write");
   const Eigen::Index n = rows_.empty() ? 0 : rows_.front().reference.size();
   const Eigen::Index m = rows_.empty() ? 0 : rows_.front().torque.size();
-  out << "k,t";
-  header(out, "ref_", n);
-  header(out, "true_", n);
-  header(out, "est_", n);
-  header(out, "fm_", n);
-  header(out, "tau_", m);
-  out << ",sqrt_j,controller_status,allocation_status,lost_sign\n";
-  char buf[32];
-  for (const LogRow& r : rows_) {
-    std::snprintf(buf, sizeof buf, "%.17g", r.t);
-    out << r.k << ',' << buf;
-    values(out, r.reference, n);
-    values(out, r.true_pose, n);
-    values(out, r.estimate, n);
-    values(out, r.FM, n);
-    values(out, r.torque, m);
-    std::snprintf(buf, sizeof buf, "%.17g", r.sqrt_J);
-    out << ',' << buf << ',' << r.controller_status << ',' << r.allocation_status << ','
-        << lost_sign_text(r.lost_sign) << '\n';
-  }
-  if (!out) throw std::runtime_error(path + ": write failed");
+  std::string text = csv_header(n, m);
+  for (const LogRow& r : rows_) append_csv_row(text, r, n, m);
+  write_file_atomically(path, text);
 }
 
 namespace {
@@ -201,8 +251,7 @@ std::string json_array(const std::vector<T>& v) {
 }  // namespace
 
 void RunLog::write_summary_json(const std::string& path, const RunInfo& info, const RunSummary& s) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot write");
+  std::ostringstream out;
   const auto known = [&](double v) { return s.true_pose_known ? json_number(v) : std::string("null"); };
   out << "{\n"
       << "  \"robot\": " << json_string(info.robot) << ",\n"
@@ -248,7 +297,7 @@ void RunLog::write_summary_json(const std::string& path, const RunInfo& info, co
       << "  \"passed\": " << (s.passed ? "true" : "false") << ",\n"
       << "  \"verdict\": " << json_string(s.verdict) << "\n"
       << "}\n";
-  if (!out) throw std::runtime_error(path + ": write failed");
+  write_file_atomically(path, out.str());
 }
 
 std::vector<LogRow> read_log_csv(const std::string& path) {

@@ -82,6 +82,30 @@ struct RunSummary {
   std::string verdict = "ok";
 };
 
+/// log.csv written as it grows (the recorder): the header at open(), rows buffered by add()
+/// and written by flush() in one write(2) of whole lines, so a process killed at any moment
+/// leaves a readable file of the rows flushed so far. The bytes equal write_csv's.
+class CsvStream {
+ public:
+  CsvStream() = default;
+  ~CsvStream();
+  CsvStream(const CsvStream&) = delete;
+  CsvStream& operator=(const CsvStream&) = delete;
+
+  void open(const std::string& path, Eigen::Index n, Eigen::Index m);  ///< throws
+  void add(const LogRow& row);
+  void flush();  ///< throws on a failed write
+  void close();  ///< flush and fsync
+  std::uint64_t rows() const { return rows_; }
+
+ private:
+  std::string path_;
+  Eigen::Index n_ = 0, m_ = 0;
+  int fd_ = -1;
+  std::string buffer_;
+  std::uint64_t rows_ = 0;
+};
+
 class RunLog {
  public:
   void reserve(std::size_t rows) { rows_.reserve(rows); }
@@ -93,9 +117,14 @@ class RunLog {
   /// Sets passed and verdict from faulted and the limit-hit share (call again after faulted
   /// changed, e.g. when the recorder adds a component's FAULT).
   static void judge(RunSummary& s);
-  /// Writes DIR/log.csv (%.17g, so a run can be compared to the last bit).
+  /// Writes DIR/log.csv (%.17g, so a run can be compared to the last bit), whole or not at
+  /// all (a temp file renamed).
   void write_csv(const std::string& path) const;
+  /// summary.json, by temp file and rename: a crash leaves the old file or none, never part.
   static void write_summary_json(const std::string& path, const RunInfo& info, const RunSummary& s);
+  /// log.csv's header line and one row line, as write_csv writes them (n pose, m drives).
+  static std::string csv_header(Eigen::Index n, Eigen::Index m);
+  static void append_csv_row(std::string& out, const LogRow& row, Eigen::Index n, Eigen::Index m);
 
  private:
   std::vector<LogRow> rows_;

@@ -9,6 +9,11 @@
 //   out  pgpc/status             ComponentStatus
 //   out  --out DIR/log.csv, DIR/summary.json       (RunLog, run_info(setup): byte-identical to
 //                                                  gpc_offline's for a lockstep run)
+//
+// Durability: log.csv is streamed, a row as soon as it settles (all four parts in, or the plant
+// a second past it), flushed every 20 ms in whole lines, so a recorder killed at any moment
+// leaves a readable log.csv up to its last flush; summary.json is written at the end only, by
+// temp file and rename (whole or absent, never partial).
 //   out  stdout, one line per event, for deploy/launch:
 //          PROGRESS <k> <K> <max_error_m>        every 50 samples and at the end
 //          STATUS <name> <STATE> <samples> <dropped> <deadline_misses> [fault text]
@@ -19,8 +24,10 @@
 //
 //   recorder --deploy FILE [--domain N] --out DIR
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <filesystem>
@@ -110,11 +117,26 @@ int run_recorder(node::Node& node) {
       std::thread([&] { collect(forces, table, done); }),
       std::thread([&] { collect(commands, table, done); })};
 
+  // log.csv as it grows (the rows also stay in `log`, for the summary at the end).
+  RunLog log;
+  log.reserve(static_cast<std::size_t>(K));
+  CsvStream csv;
+  csv.open(out_dir + "/log.csv", setup.model->dof(), setup.model->arm_count());
+  std::uint64_t incomplete = 0;
+  const auto lag = static_cast<std::uint64_t>(std::ceil(1.0 / setup.deploy.Ts));
+  const auto stream = [&](std::uint64_t upto) {
+    const std::size_t before = log.rows().size();
+    table.take_rows(upto, setup.deploy.Ts, log, incomplete);
+    for (std::size_t r = before; r < log.rows().size(); ++r) csv.add(log.rows()[r]);
+    csv.flush();
+  };
+
   std::uint64_t reported = 0;  // PROGRESS printed up to here
   std::uint64_t counted = 0;   // samples counted on pgpc/status
   std::chrono::steady_clock::time_point drain_until{};
   while (!dds::stop_requested()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    stream(table.settled(lag));
     const SampleTable::Progress p = table.progress();
     if (p.samples > 0) node.running();
     while (counted < p.samples) node.status().count_sample(counted++);
@@ -132,9 +154,10 @@ int run_recorder(node::Node& node) {
   done.store(true);
   for (std::thread& t : threads) t.join();
 
-  std::uint64_t incomplete = 0;
-  const std::uint64_t count = table.states();
-  const RunLog log = table.rows(count, setup.deploy.Ts, incomplete);
+  const std::uint64_t streamed_before_end = table.written();
+  const std::uint64_t count = std::max(table.states(), table.written());
+  stream(count);
+  csv.close();
   RunSummary summary = log.summarize(setup.deploy.supervision.limit_hit_share);
   {
     std::lock_guard<std::mutex> lock(fault_mutex);
@@ -144,13 +167,13 @@ int run_recorder(node::Node& node) {
       RunLog::judge(summary);
     }
   }
-  log.write_csv(out_dir + "/log.csv");
   RunLog::write_summary_json(out_dir + "/summary.json", run_info(setup), summary);
   if (incomplete > 0) {
     dds::log_warn("%llu of %llu rows lack a part (marked \"missing\")",
                   static_cast<ull>(incomplete), static_cast<ull>(count));
   }
   node.stat("rows", static_cast<double>(count));
+  node.stat("rows_streamed_before_the_end", static_cast<double>(streamed_before_end));
   node.stat("incomplete_rows", static_cast<double>(incomplete));
   node.stat("ignored_messages", static_cast<double>(table.ignored()));
   say("PROGRESS %llu %llu %.9g", static_cast<ull>(count), static_cast<ull>(K),

@@ -28,10 +28,10 @@ const char* allocation_status_text(std::uint32_t v) {
 }  // namespace
 
 SampleTable::SampleTable(int n, int m, std::uint64_t K)
-    : n_(n), m_(m), entries_(static_cast<std::size_t>(K)) {}
+    : n_(n), m_(m), entries_(static_cast<std::size_t>(K)), held_(Eigen::VectorXd::Zero(m)) {}
 
 SampleTable::Entry* SampleTable::entry(std::uint64_t k) {
-  if (k >= entries_.size()) return nullptr;
+  if (k >= entries_.size() || k < written_) return nullptr;  // beyond K, or its row is written
   return &entries_[static_cast<std::size_t>(k)];
 }
 
@@ -57,6 +57,7 @@ void SampleTable::put(const DriveState& message) {
   }
   e->true_pose = node::as_vector(message.true_pose());
   e->has_state = true;
+  newest_state_ = std::max(newest_state_, message.sample() + 1);
 }
 
 void SampleTable::put(const GeneralizedForce& message) {
@@ -116,14 +117,27 @@ SampleTable::Progress SampleTable::progress() {
   return progress_;
 }
 
-RunLog SampleTable::rows(std::uint64_t count, double Ts, std::uint64_t& incomplete) const {
+std::uint64_t SampleTable::settled(std::uint64_t lag) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  RunLog log;
-  count = std::min<std::uint64_t>(count, entries_.size());
-  log.reserve(static_cast<std::size_t>(count));
-  incomplete = 0;
-  Eigen::VectorXd held = Eigen::VectorXd::Zero(m_);
-  for (std::uint64_t k = 0; k < count; ++k) {
+  std::uint64_t count = written_;
+  while (count < entries_.size()) {
+    const Entry& e = entries_[count];
+    const bool complete = e.has_reference && e.has_state && e.has_force && e.has_command;
+    if (!complete && count + lag >= newest_state_) break;
+    ++count;
+  }
+  return count;
+}
+
+std::uint64_t SampleTable::written() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return written_;
+}
+
+void SampleTable::take_rows(std::uint64_t upto, double Ts, RunLog& log, std::uint64_t& incomplete) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  upto = std::min<std::uint64_t>(upto, entries_.size());
+  for (std::uint64_t k = written_; k < upto; ++k) {
     const Entry& e = entries_[k];
     LogRow row;
     row.k = static_cast<long long>(k);
@@ -146,14 +160,14 @@ RunLog SampleTable::rows(std::uint64_t count, double Ts, std::uint64_t& incomple
       row.lost_sign = e.lost_sign;
     } else {
       row.FM = not_a_number(n_);
-      row.torque = held;  // what the plant applies when a command misses its sample
+      row.torque = held_;  // what the plant applies when a command misses its sample
       row.allocation_status = "missing";
     }
-    held = row.torque;
+    held_ = row.torque;
     if (!e.has_reference || !e.has_state || !e.has_force || !e.has_command) ++incomplete;
     log.add(std::move(row));
   }
-  return log;
+  written_ = std::max(written_, upto);
 }
 
 std::uint64_t SampleTable::ignored() const {

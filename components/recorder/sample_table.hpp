@@ -7,6 +7,9 @@
 //   controller_status
 //   FM, torque,        DriveCommand k     fm, torque, to_string(AllocationStatus) or "skipped"
 //   allocation_status
+// Rows are taken in order as they settle (take_rows), so that the recorder streams log.csv: a
+// row settles when all four parts are in, or when the plant is `lag` samples past it (what is
+// still missing then is missing for good; a part that comes later is ignored and counted).
 // A sample whose force or command never arrived (realtime, or a run stopped early) still gets
 // its row: estimate, FM and sqrt_J NaN, the torque of the row before (the plant holds the last
 // command), statuses "missing". Without its reference or state the row has no true pose, so
@@ -50,8 +53,13 @@ class SampleTable {
   };
   Progress progress();
 
-  /// Rows 0..count-1 at t = k Ts; `incomplete` gets the number of rows with a part missing.
-  RunLog rows(std::uint64_t count, double Ts, std::uint64_t& incomplete) const;
+  /// The rows that may be written: from written() on, each complete or `lag` samples behind
+  /// the newest DriveState heard.
+  std::uint64_t settled(std::uint64_t lag) const;
+  /// Appends rows written()..upto-1 (t = k Ts) to `log`; `incomplete` counts those with a part
+  /// missing. Parts for those rows are ignored from then on.
+  void take_rows(std::uint64_t upto, double Ts, RunLog& log, std::uint64_t& incomplete);
+  std::uint64_t written() const;
   std::uint64_t ignored() const;
 
  private:
@@ -69,6 +77,9 @@ class SampleTable {
   mutable std::mutex mutex_;
   std::vector<Entry> entries_;
   std::uint64_t ignored_ = 0;
+  std::uint64_t written_ = 0;       // rows taken by take_rows
+  std::uint64_t newest_state_ = 0;  // 1 + the newest DriveState's sample
+  Eigen::VectorXd held_;            // the torque of the last row taken
   Progress progress_;  // advanced by progress()
 };
 

@@ -52,7 +52,7 @@ add_executable(pgpc_process_tests
   lockstep_test.cpp malformed_command_test.cpp bad_config_test.cpp two_hosts_test.cpp
   supervision_test.cpp rtps_attack_test.cpp)
 # Realtime runs: their timing depends on the CPU being free, so ctest runs them alone.
-add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp
+add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp durability_test.cpp
   rtps_attack_realtime_test.cpp)
 foreach(target pgpc_process_tests pgpc_realtime_tests)
   target_link_libraries(${target} PRIVATE pgpc_process_test_support pgpc_dds GTest::gtest_main)
