@@ -27,6 +27,7 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: gpc_offline --deploy FILE --out DIR [--quiet] [--compare-laws]\n"
+    "       gpc_offline --deploy FILE --print-deploy\n"
     "  Runs planner, controller, allocator and plant in one process, in lockstep, no DDS.\n"
     "  --deploy FILE  deployment file (e.g. deploy/sim.yaml): robot, trajectory, controller,\n"
     "                 plant and Ts; its DDS settings are ignored here\n"
@@ -34,7 +35,39 @@ constexpr const char* kUsage =
     "                 the samples, at the plant's sub-steps), timing.json\n"
     "  --quiet        no progress lines\n"
     "  --compare-laws also solve every sample with both laws (classical (11), square root\n"
-    "                 (13-16)) and write law_comparison.json: |du|/|u|, cond, time per law\n";
+    "                 (13-16)) and write law_comparison.json: |du|/|u|, cond, time per law\n"
+    "  --print-deploy reads the deployment and every file it names, strictly, as the\n"
+    "                 processes do, and prints the resolved deployment as JSON (what\n"
+    "                 deploy/launch needs: it asks here instead of reading YAML itself);\n"
+    "                 exit 3 with the file, key and reason when anything is wrong\n";
+
+/// The resolved deployment, one JSON object (deploy/launch reads it).
+std::string deploy_json(const pgpc::LoopSetup& setup) {
+  using pgpc::json_number;
+  using pgpc::json_string;
+  const pgpc::DeployConfig& d = setup.deploy;
+  const auto path = [](const std::string& p) {
+    return p.empty() ? std::string("null") : json_string(std::filesystem::absolute(p).lexically_normal().string());
+  };
+  std::ostringstream out;
+  out << "{\n  \"name\": " << json_string(d.name) << ",\n  \"source\": " << path(d.source)
+      << ",\n  \"Ts\": " << json_number(d.Ts) << ",\n  \"timing\": " << json_string(pgpc::to_string(d.timing))
+      << ",\n  \"command_timeout\": " << json_number(d.command_timeout)
+      << ",\n  \"domain_id\": " << d.domain_id << ",\n  \"transport\": " << json_string(d.transport)
+      << ",\n  \"qos_profiles\": " << path(d.qos_profiles) << ",\n  \"robot\": " << path(d.robot)
+      << ",\n  \"trajectory\": " << path(d.trajectory) << ",\n  \"controller\": " << path(d.controller)
+      << ",\n  \"allocator\": " << path(d.allocator)
+      << ",\n  \"plant_component\": " << json_string(d.plant_component)
+      << ",\n  \"plant\": " << path(d.plant) << ",\n  \"plant_robot\": " << path(d.plant_robot)
+      << ",\n  \"stand_in_component\": "
+      << (d.stand_in_component.empty() ? std::string("null") : json_string(d.stand_in_component))
+      << ",\n  \"stand_in_config\": " << path(d.stand_in_config)
+      << ",\n  \"samples\": " << setup.trajectory->sample_count()
+      << ",\n  \"following_error\": " << (d.supervision.following_error ? "true" : "false")
+      << ",\n  \"frozen_encoder\": " << (d.supervision.frozen_encoder ? "true" : "false")
+      << ",\n  \"limit_hit_share\": " << json_number(d.supervision.limit_hit_share) << "\n}\n";
+  return out.str();
+}
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -108,7 +141,7 @@ std::string limit_text(const pgpc::RunSummary& s) {
 
 int main(int argc, char** argv) {
   std::string deploy, out_dir;
-  bool quiet = false, compare = false;
+  bool quiet = false, compare = false, print_deploy = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
@@ -122,9 +155,20 @@ int main(int argc, char** argv) {
       quiet = true;
     } else if (a == "--compare-laws") {
       compare = true;
+    } else if (a == "--print-deploy") {
+      print_deploy = true;
     } else {
       std::fprintf(stderr, "[gpc_offline] unknown or incomplete argument '%s'\n%s", a.c_str(), kUsage);
       return 2;
+    }
+  }
+  if (print_deploy && !deploy.empty()) {
+    try {
+      std::fputs(deploy_json(pgpc::load_loop_setup(deploy)).c_str(), stdout);
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "[gpc_offline] %s\n", e.what());
+      return 3;
     }
   }
   if (deploy.empty() || out_dir.empty()) {

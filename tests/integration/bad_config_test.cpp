@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "child_process.hpp"
 #include "run_files.hpp"
@@ -64,6 +68,81 @@ TEST(BadConfig, NegativeLambdaInTheControllerConfigIsRefusedNamingFileAndKey) {
       << output;
   EXPECT_NE(output.find("lambda"), std::string::npos) << "the message does not name the key:\n"
                                                       << output;
+}
+
+/// One case of the corpus tests/data/bad_configs/<case>/ (make_corpus.py writes it): the deploy
+/// file and what its refusal must name.
+struct BadCase {
+  std::string name, deploy, file, key, reason;
+};
+
+std::vector<BadCase> corpus() {
+  std::vector<BadCase> cases;
+  const std::filesystem::path root = source_path("tests/data/bad_configs");
+  for (const auto& entry : std::filesystem::directory_iterator(root)) {
+    if (!entry.is_directory()) continue;
+    BadCase c;
+    c.name = entry.path().filename().string();
+    c.deploy = (entry.path() / "deploy.yaml").string();
+    std::istringstream expect(read_text_file((entry.path() / "expect").string()));
+    std::string line;
+    while (std::getline(expect, line)) {
+      const auto colon = line.find(": ");
+      const std::string field = line.substr(0, line.find(':'));
+      const std::string value = colon == std::string::npos ? "" : line.substr(colon + 2);
+      if (field == "file") c.file = value;
+      if (field == "key") c.key = value;
+      if (field == "reason") c.reason = value;
+    }
+    cases.push_back(c);
+  }
+  std::sort(cases.begin(), cases.end(), [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
+  return cases;
+}
+
+/// The refusal names the file, the key and the reason the case expects.
+void expect_names(const BadCase& c, const std::string& output, const char* who) {
+  EXPECT_NE(output.find(c.file), std::string::npos) << who << " does not name " << c.file << ":\n" << output;
+  if (!c.key.empty()) {
+    EXPECT_NE(output.find(c.key + ":"), std::string::npos) << who << " does not name the key " << c.key
+                                                           << ":\n" << output;
+  }
+  if (!c.reason.empty()) {
+    EXPECT_NE(output.find(c.reason), std::string::npos) << who << " does not say " << c.reason << ":\n"
+                                                        << output;
+  }
+}
+
+TEST(BadConfig, EveryFileOfTheCorpusIsRefusedByGpcOfflineAndByTheLauncher) {
+  ASSERT_EQ(missing_binaries(), "") << "not built";
+  const std::vector<BadCase> cases = corpus();
+  ASSERT_GE(cases.size(), 40u) << "the corpus shrank";
+  TempDir dir("bad_config_corpus");
+  ProcessSweeper sweeper(dir.path());
+  int refused_offline = 0, refused_launcher = 0;
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.name);
+    const RunOutcome offline = run_offline(c.deploy, dir.file("offline_" + c.name));
+    EXPECT_FALSE(offline.timed_out);
+    EXPECT_TRUE(offline.status.exited && offline.status.code == 3) << offline.status.describe() << "\n"
+                                                                  << offline.output;
+    refused_offline += offline.status.exited && offline.status.code == 3;
+    expect_names(c, offline.output, "gpc_offline");
+    LaunchOptions options;
+    options.deploy = c.deploy;
+    options.out_dir = dir.file("launch_" + c.name);
+    options.domain = 119;  // nothing starts: the deployment is refused before any process
+    options.wait = std::chrono::seconds(60);
+    const RunOutcome launch = run_launcher(options, dir.file("launch_" + c.name + ".log"));
+    EXPECT_TRUE(launch.status.exited && launch.status.code == 3) << launch.status.describe() << "\n"
+                                                                << launch.output;
+    refused_launcher += launch.status.exited && launch.status.code == 3;
+    expect_names(c, launch.output, "deploy/launch");
+  }
+  report_measurement("corpus_cases", static_cast<double>(cases.size()), "");
+  report_measurement("refused_by_gpc_offline", refused_offline, "");
+  report_measurement("refused_by_the_launcher", refused_launcher, "");
+  EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
 }
 
 }  // namespace
