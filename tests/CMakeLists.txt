@@ -33,4 +33,10 @@ if(PGPC_BUILD_DDS)
                    ${CMAKE_BINARY_DIR}/test-report/fig3b --check)
   set_tests_properties(Report.PlotsOfARunAreWrittenAndReadable PROPERTIES
                        LABELS integration TIMEOUT 120 FIXTURES_REQUIRED report_runs)
+  # deploy/run install-units: the units of the sim and hardware deployments pass
+  # `systemd-analyze verify` and match the deploy file.
+  add_test(NAME Units.VerifiedAndMatchingTheDeployFile
+           COMMAND ${PGPC_SYSTEM_PYTHON} ${PROJECT_SOURCE_DIR}/tests/deploy/units_test.py
+                   ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(Units.VerifiedAndMatchingTheDeployFile PROPERTIES LABELS integration TIMEOUT 60)
 endif()
