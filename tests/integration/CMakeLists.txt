@@ -6,8 +6,12 @@ find_package(Threads REQUIRED)
 # integration tests use other ranges.
 file(GLOB PGPC_DDS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds_*_test.cpp)
 add_executable(pgpc_dds_tests ${PGPC_DDS_TESTS})
-target_link_libraries(pgpc_dds_tests PRIVATE pgpc_dds pgpc_test_support GTest::gtest GTest::gmock
-                      GTest::gtest_main)
+target_link_libraries(pgpc_dds_tests PRIVATE pgpc_dds pgpc_loop pgpc_test_support GTest::gtest
+                      GTest::gmock GTest::gtest_main)
+# The recorder's table and the controller's reference ring, tested on their own.
+target_sources(pgpc_dds_tests PRIVATE ${PROJECT_SOURCE_DIR}/components/recorder/sample_table.cpp)
+target_include_directories(pgpc_dds_tests PRIVATE ${PROJECT_SOURCE_DIR}/components/recorder
+                           ${PROJECT_SOURCE_DIR}/components/gpc_controller)
 target_compile_definitions(pgpc_dds_tests PRIVATE
   PGPC_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/profiles.xml"
   PGPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
