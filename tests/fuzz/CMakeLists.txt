@@ -36,10 +36,13 @@ add_fuzzer(rtps_validator ${PGPC_ROOT}/components/dds/rtps_validator.cpp)
 # The YAML config loaders (robot, trajectory, controller, plant, deploy) over the core sources.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+# Only the loaders and what they check with (the model, the trajectory), not the controller's
+# or the plant's numerics: this build is part of deploy/run test's time.
 file(GLOB PGPC_FUZZ_CORE_SOURCES
      ${PGPC_ROOT}/components/core/config/*.cpp ${PGPC_ROOT}/components/core/robot/*.cpp
-     ${PGPC_ROOT}/components/core/trajectory/*.cpp ${PGPC_ROOT}/components/core/control/*.cpp
-     ${PGPC_ROOT}/components/core/sim/*.cpp)
+     ${PGPC_ROOT}/components/core/trajectory/*.cpp)
+list(APPEND PGPC_FUZZ_CORE_SOURCES ${PGPC_ROOT}/components/core/control/controller_config.cpp
+     ${PGPC_ROOT}/components/core/sim/plant_config.cpp)
 add_fuzzer(config ${PGPC_FUZZ_CORE_SOURCES})
 target_include_directories(config_fuzz PRIVATE ${PGPC_ROOT}/components/core)
 target_link_libraries(config_fuzz PRIVATE Eigen3::Eigen yaml-cpp)
