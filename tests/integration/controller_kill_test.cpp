@@ -42,18 +42,6 @@ using namespace std::chrono_literals;
 
 constexpr int kDomain = 114;
 
-/// /dev/shm/fast_datasharing_* now (Fast DDS data-sharing segments; a killed process leaves
-/// its own behind).
-std::set<std::string> data_sharing_files() {
-  std::set<std::string> files;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm", ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("fast_datasharing_", 0) == 0) files.insert(name);
-  }
-  return files;
-}
-
 /// What the test sees on pgpc/status and pgpc/drive_command, from two reader threads.
 class LoopObserver {
  public:

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <iterator>
 #include <filesystem>
+#include <memory>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -29,16 +30,6 @@ namespace pgpc::it {
 namespace {
 
 using namespace std::chrono_literals;
-
-std::set<std::string> data_sharing_files() {
-  std::set<std::string> files;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm", ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("fast_datasharing_", 0) == 0) files.insert(name);
-  }
-  return files;
-}
 
 /// Lines of log.csv; every one must be whole (ends in a newline).
 struct CsvFile {
@@ -111,16 +102,32 @@ LaunchOptions realtime_options(TempDir& dir, int domain) {
   return options;
 }
 
+/// A realtime run of the small robot, started and under way: log.csv has 30 rows.
+std::unique_ptr<ChildProcess> start_run(TempDir& dir, const LaunchOptions& options) {
+  auto launcher = start_launcher(options, dir.file("launcher.log"));
+  EXPECT_TRUE(wait_for_rows(options.out_dir + "/log.csv", 30, std::chrono::seconds(60)))
+      << "log.csv never reached 30 rows\n" << tail_lines(read_text_file(dir.file("launcher.log")), 30);
+  return launcher;
+}
+
+/// The data-sharing files that appeared since `before` (none may be left by a run).
+std::vector<std::string> new_data_sharing_files(const std::set<std::string>& before) {
+  std::vector<std::string> stale;
+  for (const std::string& f : data_sharing_files()) {
+    if (before.count(f) == 0) stale.push_back(f);
+  }
+  return stale;
+}
+
 TEST(Durability, ARecorderKilledMidRunLeavesItsRowsAndTheRunFails) {
   ASSERT_EQ(missing_binaries(), "") << "not built";
   TempDir dir("durability_recorder");
   ProcessSweeper sweeper(dir.path());
   const std::set<std::string> shm_before = data_sharing_files();
   const LaunchOptions options = realtime_options(dir, 230);
-  auto launcher = start_launcher(options, dir.file("launcher.log"));
+  auto launcher = start_run(dir, options);
+  ASSERT_FALSE(::testing::Test::HasFailure());
   const std::string log = options.out_dir + "/log.csv";
-  ASSERT_TRUE(wait_for_rows(log, 30, 60s)) << "log.csv never reached 30 rows\n"
-                                           << tail_lines(read_text_file(dir.file("launcher.log")), 30);
   const pid_t recorder = find_process(dir.path(), "recorder");
   ASSERT_GT(recorder, 0) << "no recorder process";
   ASSERT_EQ(::kill(recorder, SIGKILL), 0);
@@ -137,10 +144,7 @@ TEST(Durability, ARecorderKilledMidRunLeavesItsRowsAndTheRunFails) {
   const std::string output = read_text_file(dir.file("launcher.log"));
   EXPECT_NE(output.find("recorder"), std::string::npos) << tail_lines(output, 20);
   EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
-  std::vector<std::string> stale;
-  for (const std::string& f : data_sharing_files()) {
-    if (shm_before.count(f) == 0) stale.push_back(f);
-  }
+  const std::vector<std::string> stale = new_data_sharing_files(shm_before);
   EXPECT_TRUE(stale.empty()) << ::testing::PrintToString(stale);
 }
 
@@ -150,10 +154,9 @@ TEST(Durability, ALauncherKilledMidRunLetsEveryProcessStopCleanly) {
   ProcessSweeper sweeper(dir.path());
   const std::set<std::string> shm_before = data_sharing_files();
   const LaunchOptions options = realtime_options(dir, 231);
-  auto launcher = start_launcher(options, dir.file("launcher.log"));
+  auto launcher = start_run(dir, options);
+  ASSERT_FALSE(::testing::Test::HasFailure());
   const std::string log = options.out_dir + "/log.csv";
-  ASSERT_TRUE(wait_for_rows(log, 30, 60s)) << "log.csv never reached 30 rows\n"
-                                           << tail_lines(read_text_file(dir.file("launcher.log")), 30);
   ASSERT_EQ(::kill(launcher->pid(), SIGKILL), 0);  // the launcher only, not its children
   const auto status = launcher->wait_for(10s);
   ASSERT_TRUE(status.has_value());
@@ -177,10 +180,7 @@ TEST(Durability, ALauncherKilledMidRunLetsEveryProcessStopCleanly) {
   report_measurement("rows_after_the_launchers_death", static_cast<double>(rows), "");
   EXPECT_GE(rows, 30u);
   expect_whole_or_no_summary(options.out_dir);
-  std::vector<std::string> stale;
-  for (const std::string& f : data_sharing_files()) {
-    if (shm_before.count(f) == 0) stale.push_back(f);
-  }
+  const std::vector<std::string> stale = new_data_sharing_files(shm_before);
   EXPECT_TRUE(stale.empty()) << ::testing::PrintToString(stale);
 }
 

@@ -172,4 +172,14 @@ std::string tail_lines(const std::string& text, std::size_t n) {
   return out;
 }
 
+std::set<std::string> data_sharing_files() {
+  std::set<std::string> files;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("fast_datasharing_", 0) == 0) files.insert(name);
+  }
+  return files;
+}
+
 }  // namespace pgpc::it

@@ -6,6 +6,7 @@
 // resolved) by the core loader from one of the repository's deploy files, changed by the test.
 
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -67,5 +68,9 @@ void report_measurement(const std::string& key, const std::string& value);
 
 /// The last `n` lines of `text`, for failure messages.
 std::string tail_lines(const std::string& text, std::size_t n);
+
+/// /dev/shm/fast_datasharing_* now (Fast DDS data-sharing segments; a killed process leaves
+/// its own behind): compare before and after a run.
+std::set<std::string> data_sharing_files();
 
 }  // namespace pgpc::it
