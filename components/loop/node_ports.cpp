@@ -1,0 +1,80 @@
+#include "node_ports.hpp"
+
+#include "dds/node_message.hpp"
+
+namespace pgpc::loop {
+
+NodePorts::NodePorts(node::Node& node, dds::Writer<DriveState>& states,
+                     dds::Reader<DriveCommand>& commands, int m)
+    : node_(node), states_(states), commands_(commands), m_(m) {}
+
+void NodePorts::publish_state(std::uint64_t k, const DriveReading& reading,
+                              std::int64_t stamp_ns) {
+  state_.sample(k);
+  node::assign(state_.q1(), reading.q1);
+  node::assign(state_.dq1(), reading.dq1);
+  node::assign(state_.true_pose(), reading.true_pose);
+  state_.valid(reading.valid);
+  state_.stamp_ns(stamp_ns);
+  node_.publish(states_, state_);
+  node_.status().count_sample(k);
+}
+
+LoopPorts::Wait NodePorts::wait_command(std::int64_t timeout_ns) {
+  switch (commands_.wait(std::chrono::nanoseconds(timeout_ns))) {
+    case dds::WaitResult::kReady:
+      return Wait::kReady;
+    case dds::WaitResult::kStopped:
+      return Wait::kStopped;
+    default:
+      return Wait::kTimeout;
+  }
+}
+
+bool NodePorts::take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque, bool& skipped) {
+  while (commands_.take(command_) == dds::TakeResult::kSample) {
+    if (!node::accept_command(node_, command_.sample(), command_.torque(), k, m_, stale_,
+                              invalid_)) {
+      continue;
+    }
+    torque = node::as_vector(command_.torque());
+    skipped = command_.allocation_status() == kAllocationSkipped;
+    return true;
+  }
+  return false;
+}
+
+void NodePorts::fault(const char* reason) {
+  if (first_fault_.empty()) first_fault_ = reason;
+  node_.fault(reason);
+}
+
+void report(node::Node& node, const SampleClockLoop& loop, const NodePorts& ports,
+            const char* step_key, const char* overrun_key) {
+  const LoopStats& s = loop.stats();
+  const bool realtime = !loop.config().lockstep;
+  node.stat("loop_latency", node::percentiles(s.latency_us));
+  node.stat("commands", static_cast<double>(s.commands));
+  if (realtime) {
+    node.stat("wake_late", node::percentiles(s.wake_late_us));
+    node.stat("state_publish", node::percentiles(s.publish_us));
+    node.stat(step_key, node::percentiles(s.step_us));
+  }
+  node.stat("stale_commands", static_cast<double>(ports.stale()));
+  node.stat("invalid_commands", static_cast<double>(ports.invalid()));
+  node.stat("loop_wall_s", s.wall_s);
+  node.stat("samples_per_s",
+            s.wall_s > 0 ? static_cast<double>(loop.config().samples) / s.wall_s : 0.0);
+  if (realtime) node.stat(overrun_key, static_cast<double>(s.overruns));
+  node.stat("safe_state", s.safe_state ? 1.0 : 0.0);
+  if (s.safe_state) node.stat("safe_state_sample", static_cast<double>(s.safe_state_sample));
+  node.stat("watchdog_tripped", s.watchdog_tripped ? 1.0 : 0.0);
+  if (s.watchdog_tripped) {
+    node.stat("watchdog_after_s", s.watchdog_after_s);
+    node.stat("watchdog_sample", static_cast<double>(s.watchdog_sample));
+    node.stat("watchdog_stamp_ns", static_cast<double>(s.watchdog_ns));
+    node.stat("last_command_sample", static_cast<double>(s.last_command_sample));
+  }
+}
+
+}  // namespace pgpc::loop
