@@ -7,7 +7,8 @@ add_library(pgpc_drive_protocol STATIC
   drive_state_machine.cpp
   sequence.cpp
   frames.cpp
-  udp_socket.cpp)
+  udp_socket.cpp
+  drive_client.cpp)
 # Consumers include "drive_protocol/frames.hpp", as the DDS glue is "dds/...".
 target_include_directories(pgpc_drive_protocol PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 set_target_properties(pgpc_drive_protocol PROPERTIES POSITION_INDEPENDENT_CODE ON)

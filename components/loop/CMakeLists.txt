@@ -1,7 +1,8 @@
 # pgpc_sample_loop: the sample-clock owner's one real-time loop (SampleClockLoop) over a
-# DriveBackend, and its backends (SimulatedDrives: the core plant). No DDS: the unit tests run it
-# with a fake clock.
-add_library(pgpc_sample_loop STATIC clock.cpp sample_clock_loop.cpp simulated_drives.cpp)
+# DriveBackend, and the backends: SimulatedDrives (the core plant) and ProtocolDrives (the
+# drive protocol over UDP). No DDS: the unit tests run it with a fake clock.
+add_library(pgpc_sample_loop STATIC clock.cpp sample_clock_loop.cpp simulated_drives.cpp
+  bridge_config.cpp protocol_drives.cpp)
 target_include_directories(pgpc_sample_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(pgpc_sample_loop PUBLIC pgpc_core pgpc_drive_protocol)
 pgpc_warnings(pgpc_sample_loop)
