@@ -38,6 +38,15 @@ function(pgpc_warnings target)
   target_compile_options(${target} PRIVATE ${PGPC_WARNINGS})
 endfunction()
 
+# The drive link's pre-shared key (deploy/keys/drive_link.key, 0600, never committed): made at
+# configure time if missing, so that the shipped configs and the tests find it (deploy/run
+# makes it too).
+execute_process(COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/drive_link_key
+                RESULT_VARIABLE pgpc_key_result)
+if(NOT pgpc_key_result EQUAL 0)
+  message(FATAL_ERROR "deploy/drive_link_key failed: the drive link has no key")
+endif()
+
 add_subdirectory(components)
 
 include(CTest)

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 
+#include "drive_protocol/session.hpp"
 #include "log.hpp"
 
 namespace pgpc::emulator {
@@ -47,6 +48,10 @@ const char* to_string(DropReason reason) noexcept {
       return "out_of_sequence";
     case DropReason::kInjected:
       return "injected";
+    case DropReason::kBadMac:
+      return "mac";
+    case DropReason::kNoNonce:
+      return "no_nonce";
   }
   return "unknown";
 }
@@ -128,8 +133,12 @@ void DriveEmulator::configure(const EmulatorSetup& setup) {
     pending_[slot++] = PendingInjection{true, t.kind, t.drive, t.at, t.code};
   }
   stats_ = EmulatorStats();
-  session_ = false;
-  rx_sequence_.reset();
+  psk_ = setup.key;
+  hello_key_.set(dp::derive_key(psk_, dp::kHelloLabel));
+  control_key_.set(dp::derive_key(psk_, dp::kControlLabel));
+  active_ = LinkSession();
+  proposed_ = LinkSession();
+  control_rx_.reset();
   tx_sequence_.reset();
 }
 
@@ -211,7 +220,11 @@ Outgoing DriveEmulator::handle(const std::uint8_t* data, std::size_t size, const
   tick(now_ns);  // a frame after a long silence must not be applied as if the link were fine
   dp::FrameHeader header;
   const DecodeStatus s = dp::decode_header(data, size, header);
+  const bool from_peer = active_.open && from == active_.peer;
   if (s != DecodeStatus::kOk) {
+    // Only the session's peer can fault the drives with a burst of bad datagrams: anyone else's
+    // are dropped and counted, nothing more.
+    if (!from_peer) return drop(reason_of(s));
     ++consecutive_invalid_;
     if (link_error_limit_ > 0 && consecutive_invalid_ >= link_error_limit_ && any_enabled()) {
       ++stats_.link_error_trips;
@@ -223,7 +236,7 @@ Outgoing DriveEmulator::handle(const std::uint8_t* data, std::size_t size, const
     }
     return drop(reason_of(s));
   }
-  consecutive_invalid_ = 0;
+  if (from_peer) consecutive_invalid_ = 0;
   switch (header.type) {
     case FrameType::kTarget:
       return on_target(data, size, from, now_ns, out, capacity);
@@ -244,22 +257,17 @@ Outgoing DriveEmulator::on_identity(const std::uint8_t* data, std::size_t size,
                                     std::uint8_t* out, std::size_t capacity) noexcept {
   dp::IdentityRequest request;
   if (dp::decode(data, size, request) != DecodeStatus::kOk) return drop(DropReason::kBadType);
+  if (!dp::verify_mac(hello_key_, data, size)) return drop(DropReason::kBadMac);
   ++stats_.identity_requests;
-  if (any_enabled()) {
-    ++stats_.session_restart_stops;
-    log_line("identity request from %s while drives are enabled: quick stop on every drive",
-             from.to_string().c_str());
-    stop_all(FaultCode::kSessionRestart);
-  }
-  if (!session_ || from != peer_) {
-    log_line("session opened by %s", from.to_string().c_str());
-  }
-  session_ = true;
-  peer_ = from;
-  rx_sequence_.reset();
-  ++stats_.sessions;
-
   dp::IdentityReply reply;
+  if (!dp::make_nonce(reply.nonce)) return drop(DropReason::kNoNonce);
+  // A proposal only: the active session (if any) and the drives are left as they are until a
+  // frame proves that the sender holds the new session key.
+  proposed_.open = true;
+  proposed_.peer = from;
+  proposed_.key.set(dp::derive_session_key(psk_, request.nonce, reply.nonce));
+  proposed_.rx.reset();
+
   reply.sequence = request.sequence;
   reply.sample = plant_.sample();
   reply.version_major = kVersionMajor;
@@ -273,7 +281,27 @@ Outgoing DriveEmulator::on_identity(const std::uint8_t* data, std::size_t size,
     const auto u = static_cast<std::size_t>(i);
     reply.drives[u] = dp::DriveIdentity{gear_ratio_[u], torque_limit_[u]};
   }
-  return Outgoing{dp::encode(reply, out, capacity), from, now_ns};
+  const std::size_t n = dp::encode(reply, out, capacity);
+  if (n == 0) return Outgoing{};
+  dp::seal(proposed_.key, out, n);
+  return Outgoing{n, from, now_ns};
+}
+
+void DriveEmulator::confirm_proposed() noexcept {
+  if (any_enabled()) {
+    ++stats_.session_restart_stops;
+    log_line("new session confirmed by %s while drives are enabled: quick stop on every drive",
+             proposed_.peer.to_string().c_str());
+    stop_all(FaultCode::kSessionRestart);
+  }
+  if (!active_.open || proposed_.peer != active_.peer) {
+    log_line("session opened by %s", proposed_.peer.to_string().c_str());
+  }
+  active_ = proposed_;
+  active_.rx.reset();
+  proposed_ = LinkSession();
+  consecutive_invalid_ = 0;
+  ++stats_.sessions;
 }
 
 dp::ControlResult DriveEmulator::apply_control(const dp::ControlMessage& c) noexcept {
@@ -346,20 +374,42 @@ Outgoing DriveEmulator::on_control(const std::uint8_t* data, std::size_t size,
   const DecodeStatus s = dp::decode(data, size, c, type);
   if (s == DecodeStatus::kNonFinite) return drop(DropReason::kNonFinite);
   if (s != DecodeStatus::kOk) return drop(DropReason::kBadType);
+  if (!dp::verify_mac(control_key_, data, size)) return drop(DropReason::kBadMac);
+  const dp::SequenceVerdict verdict = control_rx_.check(c.sequence);
+  if (verdict == dp::SequenceVerdict::kDuplicate) return drop(DropReason::kDuplicate);
+  if (verdict == dp::SequenceVerdict::kStale) return drop(DropReason::kOutOfSequence);
   ++stats_.control_messages;
   dp::ControlMessage reply = c;
   reply.result = control_messages_ ? apply_control(c) : dp::ControlResult::kRefused;
   log_line("control from %s: %s drive %u code 0x%04X value %g -> %s", from.to_string().c_str(),
            dp::to_string(c.op), static_cast<unsigned>(c.drive), static_cast<unsigned>(c.fault_code),
            c.value, dp::to_string(reply.result));
-  return Outgoing{dp::encode(reply, FrameType::kControlReply, out, capacity), from, now_ns};
+  const std::size_t n = dp::encode(reply, FrameType::kControlReply, out, capacity);
+  if (n > 0) dp::seal(control_key_, out, n);
+  return Outgoing{n, from, now_ns};
 }
 
 Outgoing DriveEmulator::on_target(const std::uint8_t* data, std::size_t size,
                                   const dp::Endpoint& from, std::int64_t now_ns, std::uint8_t* out,
                                   std::size_t capacity) noexcept {
-  if (!session_) return drop(DropReason::kNoSession);
-  if (from != peer_) return drop(DropReason::kForeignPeer);
+  if (!active_.open && !proposed_.open) return drop(DropReason::kNoSession);
+  // The session the frame belongs to: the active one, or the pending one it confirms.
+  const bool from_active = active_.open && from == active_.peer;
+  const bool from_pending = proposed_.open && from == proposed_.peer;
+  if (!from_active && !from_pending) return drop(DropReason::kForeignPeer);
+  bool confirms = false;
+  if (from_active && dp::verify_mac(active_.key, data, size)) {
+    confirms = false;
+  } else if (from_pending && dp::verify_mac(proposed_.key, data, size)) {
+    confirms = true;
+  } else {
+    // The active session's own frame from another address (a replay from elsewhere: the
+    // sender also proposed a session) is foreign; anything else is a forgery.
+    if (active_.open && !from_active && dp::verify_mac(active_.key, data, size)) {
+      return drop(DropReason::kForeignPeer);
+    }
+    return drop(DropReason::kBadMac);
+  }
   dp::TargetFrame frame;
   const DecodeStatus s = dp::decode(data, size, frame);
   if (s == DecodeStatus::kNonFinite) return drop(DropReason::kNonFinite);
@@ -368,11 +418,13 @@ Outgoing DriveEmulator::on_target(const std::uint8_t* data, std::size_t size,
   // A frame lost on the wire: the drives never see it, so it touches neither the sequence
   // check nor the watchdog.
   if (roll(drop_rng_, drop_percent_)) return drop(DropReason::kInjected);
-  const std::uint64_t lost_before = rx_sequence_.lost();
-  const dp::SequenceVerdict verdict = rx_sequence_.check(frame.sequence);
+  if (confirms) confirm_proposed();
+  dp::SequenceChecker& rx = active_.rx;
+  const std::uint64_t lost_before = rx.lost();
+  const dp::SequenceVerdict verdict = rx.check(frame.sequence);
   if (verdict == dp::SequenceVerdict::kDuplicate) return drop(DropReason::kDuplicate);
   if (verdict == dp::SequenceVerdict::kStale) return drop(DropReason::kOutOfSequence);
-  stats_.sequence_gap_frames += rx_sequence_.lost() - lost_before;
+  stats_.sequence_gap_frames += rx.lost() - lost_before;
   last_valid_ns_ = now_ns;
   ++stats_.target_frames;
 
@@ -402,6 +454,7 @@ Outgoing DriveEmulator::on_target(const std::uint8_t* data, std::size_t size,
   const std::size_t n = dp::encode(actual, out, capacity);
   ++stats_.actual_frames;
   if (n == 0) return Outgoing{};
+  dp::seal(active_.key, out, n);
   if (roll(reply_drop_rng_, drop_reply_percent_)) {
     ++stats_.replies_dropped;
     return Outgoing{};

@@ -8,8 +8,19 @@
 //   in   TargetFrame   controlword per drive, target torque [N m]; sample k of the bridge
 //   out  ActualFrame   statusword, state, fault code, encoder angle [rad] and velocity [rad/s]
 //                      (PlantSimulator::measure after the step), applied torque [N m]
-//   in   IdentityRequest -> out IdentityReply (opens the session: only its peer may drive)
-//   in   ControlMessage  -> out ControlMessage (kControlReply): fault injection
+//   in   IdentityRequest -> out IdentityReply (proposes a session; sealed with the hello key)
+//   in   ControlMessage  -> out ControlMessage (kControlReply): fault injection, sealed with
+//        the control key, off unless the config enables it
+//
+// Sessions (drive_protocol/README.md, "Session and MAC"): a valid identity request (its MAC
+// under the hello key) makes a PENDING session with a fresh nonce and its session key; it
+// changes nothing else (an old request replayed by anyone neither stops the drives nor
+// displaces the bridge). The pending session becomes the active one at its first target frame
+// that carries a valid MAC under its key, from its peer; if drives were enabled then, they
+// quick-stop (session_restart). Target frames are accepted only from the active session's
+// peer with a valid MAC and a fresh sequence number; others are dropped and counted (foreign
+// peer, bad MAC, duplicate, out of sequence). Invalid datagrams count towards
+// link_error_limit only when they come from the active session's peer.
 //
 // Every accepted target frame runs one sample Ts of the plant: with the target torque on the
 // drives that are operation-enabled and zero torque on every other drive (quick-stop-active
@@ -50,16 +61,18 @@ enum class DropReason : std::uint8_t {
   kDuplicate,       ///< sequence equal to the last accepted
   kOutOfSequence,   ///< sequence older than the last accepted
   kInjected,        ///< lost on purpose (fault_injection.drop_percent)
+  kBadMac,          ///< a MAC that does not verify under the key it needs (forged or stale)
+  kNoNonce,         ///< the system gave no random nonce for an identity reply
 };
-inline constexpr int kDropReasonCount = 15;
+inline constexpr int kDropReasonCount = 17;
 const char* to_string(DropReason reason) noexcept;
 
 struct EmulatorStats {
   std::uint64_t datagrams = 0;      ///< every datagram received
   std::uint64_t target_frames = 0;  ///< accepted and run (= plant samples)
   std::uint64_t actual_frames = 0;  ///< answers built (before reply injections)
-  std::uint64_t identity_requests = 0;
-  std::uint64_t sessions = 0;
+  std::uint64_t identity_requests = 0;  ///< with a valid MAC (each made a pending session)
+  std::uint64_t sessions = 0;           ///< pending sessions that became the active one
   std::uint64_t control_messages = 0;
   std::array<std::uint64_t, kDropReasonCount> dropped{};
   std::uint64_t sequence_gap_frames = 0;  ///< target frames missing in sequence gaps
@@ -116,8 +129,9 @@ class DriveEmulator {
   }
   int drive_count() const noexcept { return m_; }
   double watchdog_timeout() const noexcept { return static_cast<double>(watchdog_ns_) * 1e-9; }
-  bool has_session() const noexcept { return session_; }
-  const drive_protocol::Endpoint& session_peer() const noexcept { return peer_; }
+  bool has_session() const noexcept { return active_.open; }
+  const drive_protocol::Endpoint& session_peer() const noexcept { return active_.peer; }
+  bool has_pending_session() const noexcept { return proposed_.open; }
 
  private:
   Outgoing drop(DropReason reason) noexcept;
@@ -170,9 +184,18 @@ class DriveEmulator {
   Eigen::VectorXd torque_, q1_, dq1_;
 
   // The link.
-  bool session_ = false;
-  drive_protocol::Endpoint peer_;
-  drive_protocol::SequenceChecker rx_sequence_;
+  struct LinkSession {
+    bool open = false;
+    drive_protocol::Endpoint peer;
+    drive_protocol::MacKey key;  ///< the session key K_s
+    drive_protocol::SequenceChecker rx;
+  };
+  /// The proposed (pending) session becomes the active one (a valid frame of it arrived).
+  void confirm_proposed() noexcept;
+  drive_protocol::LinkKey psk_{};
+  drive_protocol::MacKey hello_key_, control_key_;
+  LinkSession active_, proposed_;
+  drive_protocol::SequenceChecker control_rx_;
   drive_protocol::SequenceCounter tx_sequence_;
   std::int64_t last_valid_ns_ = 0;
   int consecutive_invalid_ = 0;

@@ -1,6 +1,7 @@
 #include "emulator_config.hpp"
 
 #include <filesystem>
+#include <stdexcept>
 
 #include "config/config_node.hpp"
 #include "drive_protocol/frames.hpp"
@@ -103,6 +104,14 @@ EmulatorConfig load_emulator_config(const std::string& file) {
     root.fail("over_torque_ratio", "must be >= 1, got " + std::to_string(c.over_torque_ratio));
   }
   c.control_messages = root.boolean("control_messages", c.control_messages);
+  if (root.has("key_file")) {
+    c.key_file = resolve_path(file, root.text("key_file"));
+    try {
+      (void)drive_protocol::load_link_key(c.key_file);  // named here, with the key
+    } catch (const std::invalid_argument& e) {
+      root.fail("key_file", e.what());
+    }
+  }
 
   if (root.has("fault_injection")) {
     const ConfigNode fi = root.child("fault_injection");
@@ -151,6 +160,22 @@ EmulatorSetup load_emulator_setup(const std::string& deploy_file, const std::str
       s.config.plant.empty() ? default_plant_file(deploy_file) : s.config.plant;
   s.config.plant = plant_file;
   s.plant = load_plant_config(plant_file);
+  if (s.config.key_file.empty()) {
+    s.config.key_file = drive_protocol::find_deployment_key(
+        config_file.empty() ? deploy_file : config_file);
+    if (s.config.key_file.empty()) {
+      throw ConfigError((config_file.empty() ? deploy_file : config_file) +
+                        ": key_file: not given, and no " +
+                        drive_protocol::kDeploymentKeyPath +
+                        " above this file (make one with deploy/drive_link_key)");
+    }
+  }
+  try {
+    s.key = drive_protocol::load_link_key(s.config.key_file);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError((config_file.empty() ? deploy_file : config_file) + ": key_file: " +
+                      e.what());
+  }
 
   if (s.config.initial_pose) {
     if (s.config.initial_pose->size() != s.model->dof()) {

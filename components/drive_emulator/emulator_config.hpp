@@ -13,6 +13,7 @@
 
 #include "config/deploy_config.hpp"
 #include "drive_protocol/fault_codes.hpp"
+#include "drive_protocol/session.hpp"
 #include "robot/robot_model.hpp"
 #include "sim/plant_config.hpp"
 
@@ -57,7 +58,12 @@ struct EmulatorConfig {
   /// |target torque| above ratio x torque limit -> fault over_torque_request (between 1 and
   /// the ratio the torque is clamped to the limit).
   double over_torque_ratio = 1.5;
-  bool control_messages = true;  ///< accept control (fault injection) messages at run time
+  /// Accept control (fault injection) messages at run time, sealed with the control key
+  /// (derived from the pre-shared key). Off by default.
+  bool control_messages = false;
+  /// The drive link's pre-shared key file (relative to this file; default: the nearest
+  /// deploy/keys/drive_link.key above it, or above the deployment file without a config).
+  std::string key_file;
   FaultInjection injection;
 };
 
@@ -66,6 +72,7 @@ EmulatorConfig load_emulator_config(const std::string& file);
 
 struct EmulatorSetup {
   DeployConfig deploy;
+  drive_protocol::LinkKey key{};  ///< config.key_file's contents
   std::unique_ptr<RobotModel> model;
   PlantConfig plant;
   Eigen::VectorXd initial_pose;

@@ -50,7 +50,7 @@ std::string identity_mismatch(const IdentityReply& reply, const ExpectedDrives& 
   return "";
 }
 
-void DriveClient::configure(const Endpoint& drives, int drive_count,
+void DriveClient::configure(const Endpoint& drives, int drive_count, const LinkKey& key,
                             std::uint32_t first_sequence) {
   if (drive_count < 1 || drive_count > kMaxDrives) {
     throw std::invalid_argument("DriveClient: drive count must be in 1.." +
@@ -58,6 +58,9 @@ void DriveClient::configure(const Endpoint& drives, int drive_count,
   }
   drives_ = drives;
   m_ = drive_count;
+  psk_ = key;
+  hello_key_.set(derive_key(key, kHelloLabel));
+  session_key_.clear();
   tx_sequence_.reset(first_sequence);
   rx_sequence_.reset();
   awaiting_identity_ = awaiting_actual_ = identified_ = false;
@@ -76,9 +79,18 @@ void DriveClient::count_send(bool ok) noexcept {
 }
 
 std::size_t DriveClient::identity_request(std::uint8_t* out, std::size_t capacity) noexcept {
+  IdentityRequest request;
+  if (!make_nonce(request.nonce)) {
+    ++counters_.nonce_failures;
+    return 0;
+  }
   identity_sequence_ = tx_sequence_.next();
+  request.sequence = identity_sequence_;
+  nonce_ = request.nonce;
   awaiting_identity_ = true;
-  return encode(IdentityRequest{identity_sequence_}, out, capacity);
+  const std::size_t n = encode(request, out, capacity);
+  if (n > 0) seal(hello_key_, out, n);
+  return n;
 }
 
 std::size_t DriveClient::target(std::uint64_t k, std::uint16_t controlword, const double* torque,
@@ -94,7 +106,9 @@ std::size_t DriveClient::target(std::uint64_t k, std::uint16_t controlword, cons
   }
   awaited_sample_ = k;
   awaiting_actual_ = true;
-  return encode(f, out, capacity);
+  const std::size_t n = encode(f, out, capacity);
+  if (n > 0) seal(session_key_, out, n);
+  return n;
 }
 
 Received DriveClient::drop_invalid(std::uint64_t& counter) noexcept {
@@ -123,6 +137,10 @@ Received DriveClient::receive(const std::uint8_t* data, std::size_t size,
     if (!awaiting_identity_ || reply.sequence != identity_sequence_) {
       return drop_invalid(counters_.dropped_unexpected);
     }
+    const MacKey key(derive_session_key(psk_, nonce_, reply.nonce));
+    if (!verify_mac(key, data, size)) return drop_invalid(counters_.dropped_bad_mac);
+    session_key_ = key;
+    rx_sequence_.reset();  // the drives' numbers of a new session may start anywhere
     awaiting_identity_ = false;
     identity_ = reply;
     identified_ = true;
@@ -136,6 +154,10 @@ Received DriveClient::receive(const std::uint8_t* data, std::size_t size,
   if (decode(data, size, scratch_) != DecodeStatus::kOk) {
     ++counters_.consecutive_errors;
     return drop_invalid(counters_.dropped_invalid);
+  }
+  if (!verify_mac(session_key_, data, size)) {
+    ++counters_.consecutive_errors;
+    return drop_invalid(counters_.dropped_bad_mac);
   }
   counters_.consecutive_errors = 0;
   if (scratch_.drive_count != m_) return drop_invalid(counters_.dropped_invalid);

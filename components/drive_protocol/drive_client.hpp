@@ -7,6 +7,10 @@
 // reply against the robot. The caller owns the socket and the clock (ProtocolDrives in
 // components/loop does it over UdpSocket; the tests hand frames to the emulator core directly).
 //
+// Session (README.md, "Session and MAC"): the identity request carries a fresh nonce and is
+// sealed with the hello key; the reply's MAC must verify under the session key derived from
+// both nonces, which then seals every target frame and must verify on every actual frame.
+//
 // Ports (units at the joint):
 //   out  IdentityRequest, TargetFrame (controlword, torque [N m] per drive, sample k)
 //   in   IdentityReply (drive count, gear ratios, torque limits [N m], Ts [s]),
@@ -21,6 +25,7 @@
 
 #include "drive_protocol/frames.hpp"
 #include "drive_protocol/sequence.hpp"
+#include "drive_protocol/session.hpp"
 #include "drive_protocol/udp_socket.hpp"
 
 namespace pgpc::drive_protocol {
@@ -53,6 +58,8 @@ struct DriveClientCounters {
   std::uint64_t dropped_out_of_sequence = 0;
   std::uint64_t dropped_late = 0;        ///< answers an older target frame than the awaited one
   std::uint64_t dropped_unexpected = 0;  ///< an identity reply nobody is waiting for
+  std::uint64_t dropped_bad_mac = 0;     ///< a MAC that does not verify (forged, other session)
+  std::uint64_t nonce_failures = 0;      ///< the system gave no random nonce
   int consecutive_errors = 0;            ///< invalid datagrams from the drives in a row
 };
 
@@ -65,18 +72,21 @@ enum class Received : std::uint8_t {
 
 class DriveClient {
  public:
-  /// The drives' endpoint and their count (the robot's arm count, 1..kMaxDrives).
-  void configure(const Endpoint& drives, int drive_count, std::uint32_t first_sequence = 1);
+  /// The drives' endpoint, their count (the robot's arm count, 1..kMaxDrives) and the link's
+  /// pre-shared key.
+  void configure(const Endpoint& drives, int drive_count, const LinkKey& key,
+                 std::uint32_t first_sequence = 1);
 
   const Endpoint& drives_endpoint() const noexcept { return drives_; }
   int drive_count() const noexcept { return m_; }
 
   // --- Frames out (each returns the size written into out, 0 when it does not fit) ---------
 
-  /// An identity request; its reply is awaited from now on (an older request's is not).
+  /// An identity request with a fresh nonce, sealed; its reply is awaited from now on (an
+  /// older request's is not). 0 also when no nonce could be drawn (counted).
   std::size_t identity_request(std::uint8_t* out, std::size_t capacity) noexcept;
-  /// Target frame for sample k: `controlword` on every drive, torque[i] (nullptr: zero).
-  /// Its answer (sample k) is awaited from now on.
+  /// Target frame for sample k: `controlword` on every drive, torque[i] (nullptr: zero),
+  /// sealed with the session key. Its answer (sample k) is awaited from now on.
   std::size_t target(std::uint64_t k, std::uint16_t controlword, const double* torque,
                      std::uint8_t* out, std::size_t capacity) noexcept;
   /// The caller's socket's verdicts.
@@ -88,7 +98,10 @@ class DriveClient {
   Received receive(const std::uint8_t* data, std::size_t size, const Endpoint& from) noexcept;
 
   const IdentityReply& identity() const noexcept { return identity_; }
+  /// True once an identity reply verified: the session key is set.
   bool identified() const noexcept { return identified_; }
+  /// The session's key (tests and tools seal frames of their own with it).
+  const MacKey& session_key() const noexcept { return session_key_; }
   /// Drive i as the last accepted actual frame showed it.
   const DriveActual& drive(int i) const noexcept { return actual_.drives[static_cast<std::size_t>(i)]; }
   /// The last accepted actual frame (valid after the first kActual).
@@ -116,6 +129,9 @@ class DriveClient {
 
   Endpoint drives_;
   int m_ = 0;
+  LinkKey psk_{};
+  MacKey hello_key_, session_key_;
+  Nonce nonce_{};
   SequenceCounter tx_sequence_{1};
   SequenceChecker rx_sequence_;
   bool awaiting_identity_ = false;

@@ -67,7 +67,7 @@ std::size_t begin(FrameType type, int drive_count, std::uint32_t sequence, std::
   return size;
 }
 
-/// Appends the CRC of out[0, size - 4) and returns size.
+/// Appends the CRC of out[0, size - 4) (the MAC still zero: unsealed) and returns size.
 std::size_t finish(std::uint8_t* out, std::size_t size) noexcept {
   put_u32(out + size - kCrcSize, crc32(out, size - kCrcSize));
   return size;
@@ -186,7 +186,7 @@ void set_robot_name(IdentityReply& reply, const char* name) noexcept {
 
 DecodeStatus decode_header(const std::uint8_t* data, std::size_t size,
                            FrameHeader& header) noexcept {
-  if (data == nullptr || size < kHeaderSize + kCrcSize) return DecodeStatus::kTooShort;
+  if (data == nullptr || size < kHeaderSize + kTrailerSize) return DecodeStatus::kTooShort;
   // The CRC first: a flipped bit anywhere (magic and length fields included) is a link error.
   if (crc32(data, size - kCrcSize) != get_u32(data + size - kCrcSize)) {
     return DecodeStatus::kBadCrc;
@@ -207,7 +207,7 @@ DecodeStatus decode_header(const std::uint8_t* data, std::size_t size,
   return DecodeStatus::kOk;
 }
 
-// --- Target: header | per drive: controlword u16, reserved u16, torque f64 | CRC ---
+// --- Target: header | per drive: controlword u16, reserved u16, torque f64 | MAC | CRC ---
 
 std::size_t encode(const TargetFrame& f, std::uint8_t* out, std::size_t capacity) noexcept {
   const std::size_t size =
@@ -244,7 +244,7 @@ DecodeStatus decode(const std::uint8_t* data, std::size_t size, TargetFrame& f) 
 
 // --- Actual: header | answered_sequence u32, rx_errors u32, drive_sample u64 |
 //     per drive: statusword u16, state u8, reserved u8, fault u16, reserved u16,
-//                position f64, velocity f64, torque f64 | CRC ---
+//                position f64, velocity f64, torque f64 | MAC | CRC ---
 
 std::size_t encode(const ActualFrame& f, std::uint8_t* out, std::size_t capacity) noexcept {
   const std::size_t size =
@@ -300,27 +300,32 @@ DecodeStatus decode(const std::uint8_t* data, std::size_t size, ActualFrame& f) 
   return DecodeStatus::kOk;
 }
 
-// --- Identity request: header only (drive_count 0) | CRC ---
+// --- Identity request: header (drive_count 0) | the bridge's nonce [16] | MAC | CRC ---
 
 std::size_t encode(const IdentityRequest& f, std::uint8_t* out, std::size_t capacity) noexcept {
   const std::size_t size = begin(FrameType::kIdentityRequest, 0, f.sequence, 0, out, capacity);
-  return size == 0 ? 0 : finish(out, size);
+  if (size == 0) return 0;
+  std::memcpy(out + kHeaderSize, f.nonce.data(), kNonceSize);
+  return finish(out, size);
 }
 
 DecodeStatus decode(const std::uint8_t* data, std::size_t size, IdentityRequest& f) noexcept {
   FrameHeader h;
   const DecodeStatus s = expect(data, size, FrameType::kIdentityRequest, h);
-  if (s == DecodeStatus::kOk) f.sequence = h.sequence;
+  if (s != DecodeStatus::kOk) return s;
+  f.sequence = h.sequence;
+  std::memcpy(f.nonce.data(), data + kHeaderSize, kNonceSize);
   return s;
 }
 
 // --- Identity reply: header | version major, minor, patch u16, reserved u16,
-//     sample_time f64, watchdog_timeout f64, robot_name char[32] |
-//     per drive: gear_ratio f64, torque_limit f64 | CRC ---
+//     sample_time f64, watchdog_timeout f64, robot_name char[32], the drives' nonce [16] |
+//     per drive: gear_ratio f64, torque_limit f64 | MAC | CRC ---
 
 constexpr std::size_t kNameAt = kHeaderSize + 24;
+constexpr std::size_t kReplyNonceAt = kNameAt + kRobotNameSize;
 constexpr std::size_t kIdentityDrivesAt = kHeaderSize + kIdentityPrefixSize;
-static_assert(kNameAt + kRobotNameSize == kIdentityDrivesAt, "identity reply layout");
+static_assert(kReplyNonceAt + kNonceSize == kIdentityDrivesAt, "identity reply layout");
 
 std::size_t encode(const IdentityReply& f, std::uint8_t* out, std::size_t capacity) noexcept {
   const std::size_t size =
@@ -334,6 +339,7 @@ std::size_t encode(const IdentityReply& f, std::uint8_t* out, std::size_t capaci
   for (std::size_t i = 0; i + 1 < kRobotNameSize && f.robot_name[i] != '\0'; ++i) {
     out[kNameAt + i] = static_cast<std::uint8_t>(f.robot_name[i]);
   }
+  std::memcpy(out + kReplyNonceAt, f.nonce.data(), kNonceSize);
   for (int i = 0; i < f.drive_count; ++i) {
     std::uint8_t* p = out + kIdentityDrivesAt + kIdentityDriveSize * static_cast<std::size_t>(i);
     put_f64(p + 0, f.drives[static_cast<std::size_t>(i)].gear_ratio);
@@ -369,6 +375,7 @@ DecodeStatus decode(const std::uint8_t* data, std::size_t size, IdentityReply& f
     f.robot_name[i] = static_cast<char>(data[kNameAt + i]);
   }
   f.robot_name[kRobotNameSize - 1] = '\0';
+  std::memcpy(f.nonce.data(), data + kReplyNonceAt, kNonceSize);
   for (int i = 0; i < h.drive_count; ++i) {
     const std::uint8_t* p =
         data + kIdentityDrivesAt + kIdentityDriveSize * static_cast<std::size_t>(i);
@@ -379,7 +386,7 @@ DecodeStatus decode(const std::uint8_t* data, std::size_t size, IdentityReply& f
 }
 
 // --- Control / control reply: header | op u16, drive u16, fault_code u16, result u16,
-//     value f64 | CRC ---
+//     value f64 | MAC | CRC ---
 
 std::size_t encode(const ControlMessage& f, FrameType type, std::uint8_t* out,
                    std::size_t capacity) noexcept {

@@ -2,9 +2,11 @@
 // Frames of the drive link (one frame = one UDP datagram) and their encoding. README.md has the
 // byte-offset tables; this header is the same layout in code.
 //
-// Every frame: a 20-byte header, a body that depends on the type, a 4-byte CRC-32 trailer.
-// All integers little-endian, all reals IEEE 754 binary64 little-endian, no padding beyond the
-// reserved fields listed (sent as 0, ignored on receipt). The CRC covers every byte before it.
+// Every frame: a 20-byte header, a body that depends on the type, a 16-byte MAC (session.hpp:
+// HMAC-SHA256 truncated, over header and body) and a 4-byte CRC-32 trailer. All integers
+// little-endian, all reals IEEE 754 binary64 little-endian, no padding beyond the reserved
+// fields listed (sent as 0, ignored on receipt). The CRC covers every byte before it, the MAC
+// included: the CRC is for line errors, the MAC for senders without the key.
 //
 //   header  0 magic u32 = kMagic ("PGPC")   4 version u8   5 type u8   6 drive_count u8
 //           7 flags u8 (reserved)           8 sequence u32             12 sample u64
@@ -13,6 +15,8 @@
 // at the joint, times [s].
 //
 // encode() and decode() are noexcept, allocate nothing and touch only the caller's buffers.
+// encode() leaves the MAC zero (an unsealed frame, CRC valid): seal() it with the right key
+// before sending; decode() checks the layout and the CRC, verify_mac() the MAC.
 
 #include <array>
 #include <cstddef>
@@ -20,11 +24,12 @@
 
 #include "drive_protocol/drive_state_machine.hpp"
 #include "drive_protocol/fault_codes.hpp"
+#include "drive_protocol/session.hpp"
 
 namespace pgpc::drive_protocol {
 
 inline constexpr std::uint32_t kMagic = 0x43504750u;  ///< the bytes 'P' 'G' 'P' 'C' on the wire
-inline constexpr std::uint8_t kProtocolVersion = 1;
+inline constexpr std::uint8_t kProtocolVersion = 2;  ///< 2: sessions and a MAC on every frame
 inline constexpr int kMaxDrives = 8;               ///< = pgpc::kMaxArms
 inline constexpr std::size_t kRobotNameSize = 32;  ///< NUL-padded, at most 31 characters
 
@@ -45,9 +50,13 @@ inline constexpr std::size_t kCrcSize = 4;
 inline constexpr std::size_t kTargetDriveSize = 12;
 inline constexpr std::size_t kActualPrefixSize = 16;
 inline constexpr std::size_t kActualDriveSize = 32;
-inline constexpr std::size_t kIdentityPrefixSize = 56;
+inline constexpr std::size_t kIdentityRequestBodySize = kNonceSize;  ///< the bridge's nonce
+inline constexpr std::size_t kIdentityPrefixSize = 72;  ///< with the drives' nonce
 inline constexpr std::size_t kIdentityDriveSize = 16;
 inline constexpr std::size_t kControlBodySize = 16;
+
+/// Bytes after the body: the MAC and the CRC.
+inline constexpr std::size_t kTrailerSize = kMacSize + kCrcSize;
 
 /// Size of a frame of `type` with `drive_count` drives (the count matters for target, actual
 /// and identity reply; the others carry none). 0 for an unknown type or a count out of range.
@@ -56,16 +65,16 @@ constexpr std::size_t frame_size(FrameType type, int drive_count) noexcept {
   const auto m = static_cast<std::size_t>(drive_count);
   switch (type) {
     case FrameType::kTarget:
-      return kHeaderSize + kTargetDriveSize * m + kCrcSize;
+      return kHeaderSize + kTargetDriveSize * m + kTrailerSize;
     case FrameType::kActual:
-      return kHeaderSize + kActualPrefixSize + kActualDriveSize * m + kCrcSize;
+      return kHeaderSize + kActualPrefixSize + kActualDriveSize * m + kTrailerSize;
     case FrameType::kIdentityRequest:
-      return kHeaderSize + kCrcSize;
+      return kHeaderSize + kIdentityRequestBodySize + kTrailerSize;
     case FrameType::kIdentityReply:
-      return kHeaderSize + kIdentityPrefixSize + kIdentityDriveSize * m + kCrcSize;
+      return kHeaderSize + kIdentityPrefixSize + kIdentityDriveSize * m + kTrailerSize;
     case FrameType::kControl:
     case FrameType::kControlReply:
-      return kHeaderSize + kControlBodySize + kCrcSize;
+      return kHeaderSize + kControlBodySize + kTrailerSize;
   }
   return 0;
 }
@@ -110,9 +119,10 @@ struct ActualFrame {
   std::array<DriveActual, kMaxDrives> drives{};
 };
 
-/// Bridge -> drives: opens (or reopens) a session. Carries no drives.
+/// Bridge -> drives: proposes a session (sealed with the hello key). Carries no drives.
 struct IdentityRequest {
   std::uint32_t sequence = 0;
+  Nonce nonce{};  ///< the bridge's, fresh per request
 };
 
 struct DriveIdentity {
@@ -128,6 +138,7 @@ struct IdentityReply {
   double sample_time = 0.0;                       ///< Ts the drives integrate per target frame [s]
   double watchdog_timeout = 0.0;                  ///< the drives' watchdog [s]
   std::array<char, kRobotNameSize> robot_name{};  ///< NUL-terminated
+  Nonce nonce{};  ///< the drives', fresh per request; with the request's it makes the session key
   int drive_count = 0;
   std::array<DriveIdentity, kMaxDrives> drives{};
 };
@@ -174,7 +185,7 @@ struct ControlMessage {
 
 enum class DecodeStatus : std::uint8_t {
   kOk,
-  kTooShort,  ///< fewer bytes than header + CRC
+  kTooShort,  ///< fewer bytes than header + MAC + CRC
   kBadCrc,    ///< the trailer is not the CRC-32 of the bytes before it
   kBadMagic,
   kBadVersion,

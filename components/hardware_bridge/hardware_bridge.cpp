@@ -25,7 +25,9 @@
 // Watchdogs: no valid command for command_timeout (the plant's rule, inclusive: the wait ends
 // at it) -> quick stop on every drive, FAULT, the link keeps running, exit 1 at the end. The
 // link's watchdog and a drive's fault: loop/protocol_drives.hpp (FAULT, exit 1).
-// Any stop (end of run, fault, SIGINT/SIGTERM): shutdown, then disable voltage, before exiting.
+// Any stop (end of run, fault, SIGINT/SIGTERM, an exception): shutdown, then disable voltage,
+// first thing (before waiting for any DDS acknowledgement). Drives that do not confirm it (no
+// answer, a drive left enabled) make the exit code 1 whatever the run did.
 // Stats (--out DIR/hardware_bridge.json): the loop's figures (loop/node_ports.hpp) and the
 // link's (frames sent/received/dropped by reason, the link watchdog, the drives' final states).
 //
@@ -70,6 +72,14 @@ void log_drives(const loop::ProtocolDrives& drives, const char* when) {
     dds::log_info("drive %d: %s, code 0x%04X at %s", i, dp::to_string(d.state),
                   static_cast<unsigned>(d.fault_code), when);
   }
+}
+
+std::string drive_states(const loop::ProtocolDrives& drives) {
+  std::string text;
+  for (int i = 0; i < drives.client().drive_count(); ++i) {
+    text += std::string(i ? ", " : "") + dp::to_string(drives.client().drive(i).state);
+  }
+  return text;
 }
 
 int run_bridge(node::Node& node) {
@@ -127,7 +137,7 @@ int run_bridge(node::Node& node) {
   loop::NodePorts ports(node, states, commands, m);
   faults.to = &ports;
   const auto finish = [&] {
-    drives.disable();
+    drives.disable();  // first: nothing is waited for before the drives are off
     log_drives(drives, "stop");
     loop::report(node, loop, ports, "bridge_step", "bridge_overruns");
     drives.report([&node](const std::string& key, double value) { node.stat(key, value); });
@@ -140,6 +150,7 @@ int run_bridge(node::Node& node) {
                   static_cast<unsigned long long>(loop_config.samples), setup.deploy.Ts,
                   config.drives.c_str());
     outcome = loop.run(clock, drives, ports);
+    drives.disable();
   } catch (const loop::LinkError& e) {
     finish();
     throw node::Fault(e.what());
@@ -150,6 +161,11 @@ int run_bridge(node::Node& node) {
   node.flush(states);
   finish();
   const loop::LoopStats& s = loop.stats();
+  if (!drives.disabled_cleanly()) {
+    dds::log_error("shutdown not clean: the drives did not confirm disable voltage (states: %s)",
+                   drive_states(drives).c_str());
+    return node::kExitFault;
+  }
   if (drives.failed() || s.watchdog_tripped || s.safe_state) {
     // Last log line (the launcher quotes it): why the run failed.
     dds::log_error("run failed: %s", ports.first_fault().c_str());

@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "drive_protocol/session.hpp"
+
 namespace pgpc::loop {
 
 struct BridgeConfig {
@@ -14,6 +16,10 @@ struct BridgeConfig {
   double handshake_timeout = 2.0;          ///< [s] identity reply, enabling
   int max_consecutive_link_errors = 10;    ///< invalid datagrams in a row -> FAULT; 0 off
   double ratio_tolerance = 1e-9;           ///< relative, gear ratio / torque limit / Ts
+  /// The drive link's pre-shared key file (relative to the config file; default: the nearest
+  /// deploy/keys/drive_link.key above it), made by deploy/drive_link_key, mode 0600.
+  std::string key_file;
+  drive_protocol::LinkKey key{};  ///< its contents
 };
 
 /// Reads and validates a bridge file; throws ConfigError naming the file, key and reason.

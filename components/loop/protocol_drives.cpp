@@ -39,7 +39,7 @@ void ProtocolDrives::open(const BridgeConfig& config, const dp::ExpectedDrives& 
   dp::Endpoint drives, local;
   dp::parse_endpoint(config.drives, drives);  // validated by load_bridge_config
   dp::parse_endpoint(config.local, local);
-  client_.configure(drives, expected.drive_count);
+  client_.configure(drives, expected.drive_count, config.key);
   try {
     link_.open(local);
   } catch (const std::system_error& e) {
@@ -92,6 +92,7 @@ void ProtocolDrives::handshake(const std::string& against) {
   while (!got && clock_->now_ns() < deadline) {
     if (clock_->stop_requested()) throw LinkError("stopped during the handshake");
     const std::size_t n = client_.identity_request(tx_.data(), tx_.size());
+    if (n == 0) throw LinkError("handshake: the system gave no random nonce (RAND_bytes)");
     client_.count_send(link_.send_to(client_.drives_endpoint(), tx_.data(), n) ==
                        dp::SocketStatus::kOk);
     const std::int64_t until = std::min(deadline, clock_->now_ns() + kAuxTimeout);
@@ -159,11 +160,18 @@ void ProtocolDrives::enable() {
   enabled_ = true;
 }
 
-void ProtocolDrives::disable() noexcept {
-  if (!link_.is_open() || !enabled_) return;
-  exchange(dp::controlword::kShutdown, kAuxTimeout);
-  exchange(dp::controlword::kDisableVoltage, kAuxTimeout);
+bool ProtocolDrives::disable() noexcept {
+  if (!link_.is_open() || !enabled_) return disabled_cleanly_;
+  const bool shutdown = exchange(dp::controlword::kShutdown, kAuxTimeout);
+  const bool disabled = exchange(dp::controlword::kDisableVoltage, kAuxTimeout);
   enabled_ = false;
+  bool off = shutdown && disabled;
+  for (int i = 0; off && i < client_.drive_count(); ++i) {
+    const dp::DriveState s = client_.drive(i).state;
+    off = s == dp::DriveState::kSwitchOnDisabled || s == dp::DriveState::kFault;
+  }
+  disabled_cleanly_ = off;
+  return off;
 }
 
 void ProtocolDrives::start(std::int64_t t0_ns) noexcept {
@@ -281,9 +289,11 @@ void ProtocolDrives::report(const StatFn& stat) const {
   stat("dropped_late", static_cast<double>(c.dropped_late));
   stat("dropped_foreign", static_cast<double>(c.dropped_foreign));
   stat("dropped_unexpected", static_cast<double>(c.dropped_unexpected));
+  stat("dropped_bad_mac", static_cast<double>(c.dropped_bad_mac));
   stat("sequence_gaps_lost", static_cast<double>(client_.sequence_gaps_lost()));
   stat("receive_errors", static_cast<double>(c.receive_errors));
   stat("invalid_states_published", static_cast<double>(invalid_states_));
+  stat("shutdown_clean", disabled_cleanly_ ? 1.0 : 0.0);
   stat("link_lost", link_lost_ ? 1.0 : 0.0);
   if (link_lost_) stat("link_lost_sample", static_cast<double>(link_sample_));
   stat("drive_fault", drive_fault_ ? 1.0 : 0.0);

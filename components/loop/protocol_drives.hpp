@@ -2,7 +2,8 @@
 // DriveBackend = the robot's drives (or the drive_emulator) over the drive protocol
 // (components/drive_protocol/README.md) on UDP: the I/O around the no-I/O DriveClient.
 //
-// Start-up (open, handshake, enable; before the loop): identity request; the reply must match
+// Start-up (open, handshake, enable; before the loop): identity request (a session under the
+// pre-shared key of bridge.yaml's key_file: drive_protocol/README.md); the reply must match
 // the robot (drive count, every gear ratio and torque limit, Ts) else ConfigError naming what
 // differs; a drive in fault (or with a latched code) at start: LinkError (the operator resets
 // it). enable(): shutdown, then enable operation on every drive within handshake_timeout.
@@ -14,7 +15,8 @@
 // datagrams in a row -> FAULT, DriveState invalid from then on, quick stop on every drive.
 // A drive that reports a fault or leaves operation-enabled -> FAULT naming the drive (0-based)
 // and its code (hex), quick stop on every drive, step() returns kStop.
-// disable(): shutdown, then disable voltage (each answered, or 0.1 s).
+// disable(): shutdown, then disable voltage (each answered, or 0.1 s); says whether the drives
+// confirmed it.
 
 #include <array>
 #include <cstdint>
@@ -48,8 +50,11 @@ class ProtocolDrives final : public DriveBackend {
   void handshake(const std::string& against);
   /// Every drive to operation-enabled within handshake_timeout (LinkError otherwise).
   void enable();
-  /// Shutdown, then disable voltage; nothing if never enabled.
-  void disable() noexcept;
+  /// Shutdown, then disable voltage (0.1 s each for the answer); nothing if never enabled.
+  /// True when clean: both answered and every drive switch-on-disabled (or in fault, which
+  /// applies no torque either); the result is kept (disabled_cleanly()).
+  bool disable() noexcept;
+  bool disabled_cleanly() const noexcept { return disabled_cleanly_; }
 
   void start(std::int64_t t0_ns) noexcept override;
   void on_overrun(std::int64_t now_ns) noexcept override;
@@ -85,6 +90,7 @@ class ProtocolDrives final : public DriveBackend {
   std::int64_t Ts_ = 0, link_timeout_ = 0;
   std::uint64_t aux_sample_ = 1u << 30;  // sample numbers of the exchanges outside the cycle
   bool enabled_ = false;
+  bool disabled_cleanly_ = true;
   bool fresh_ = true;
   std::int64_t last_actual_ns_ = 0;
   std::uint64_t clamped_ = 0, missing_actual_ = 0, invalid_states_ = 0;

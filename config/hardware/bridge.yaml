@@ -23,3 +23,8 @@ max_consecutive_link_errors: 10
 # Relative tolerance when the handshake compares gear ratios, torque limits and Ts with the
 # robot description and the deployment file.
 ratio_tolerance: 1.0e-9
+# The drive link's pre-shared key (64 hex digits, mode 0600, never committed; the emulator's or
+# drive controller's key_file must hold the same key): every frame carries a MAC under a
+# session key derived from it (components/drive_protocol/README.md, "Session and MAC").
+# deploy/drive_link_key makes it (deploy/run and the CMake configure step call it on first use).
+key_file: ../../deploy/keys/drive_link.key

@@ -25,8 +25,14 @@ link_error_limit: 10
 # (over_torque_request); between 1 and this multiple it is clamped to the limit (statusword bit
 # 11, internal limit active).
 over_torque_ratio: 1.5
-# Accept control messages (fault injection at run time, from any local sender).
-control_messages: true
+# Accept control messages (fault injection at run time). Off unless asked for; when on, a
+# control message must carry a MAC under the control key derived from key_file's key
+# (components/drive_protocol/README.md, "Session and MAC").
+control_messages: false
+# The drive link's pre-shared key (64 hex digits, mode 0600, never committed): the bridge's
+# key_file must hold the same key. deploy/drive_link_key makes it (deploy/run and the CMake
+# configure step call it on first use).
+key_file: ../../deploy/keys/drive_link.key
 
 # Fault injection, all off here. Decisions are drawn from seeded generators (runs repeat);
 # times are drive time (accepted target frames x Ts), not wall clock.

@@ -32,3 +32,12 @@ function(add_fuzzer name)
 endfunction()
 
 add_fuzzer(rtps_validator ${PGPC_ROOT}/components/dds/rtps_validator.cpp)
+
+# The drive protocol's decoders and the MAC (pure C++ over bytes and libcrypto).
+find_package(OpenSSL REQUIRED)
+set(PGPC_DRIVE_PROTOCOL ${PGPC_ROOT}/components/drive_protocol)
+add_fuzzer(drive_protocol ${PGPC_DRIVE_PROTOCOL}/frames.cpp ${PGPC_DRIVE_PROTOCOL}/crc32.cpp
+           ${PGPC_DRIVE_PROTOCOL}/sequence.cpp ${PGPC_DRIVE_PROTOCOL}/session.cpp
+           ${PGPC_DRIVE_PROTOCOL}/drive_client.cpp ${PGPC_DRIVE_PROTOCOL}/drive_state_machine.cpp
+           ${PGPC_DRIVE_PROTOCOL}/fault_codes.cpp ${PGPC_DRIVE_PROTOCOL}/udp_socket.cpp)
+target_link_libraries(drive_protocol_fuzz PRIVATE OpenSSL::Crypto)

@@ -50,12 +50,14 @@ std::string write_hardware_files(const TempDir& dir, int port, int domain,
   write_text_file(dir.file("bridge.yaml"),
                   "drives: 127.0.0.1:" + std::to_string(port) + "\n"
                   "local: 127.0.0.1:0\nlink_timeout: 0.05\nhandshake_timeout: 2.0\n"
-                  "max_consecutive_link_errors: 10\n");
+                  "max_consecutive_link_errors: 10\n"
+                  "key_file: \"" + source_path("deploy/keys/drive_link.key") + "\"\n");
   write_text_file(dir.file("emulator.yaml"),
                   "plant: \"" + source_path("config/plants/with_drives_small.yaml") + "\"\n"
                   "listen: 127.0.0.1:" + std::to_string(port) + "\n"
                   "watchdog_timeout: 0.05\nlink_error_limit: 10\nover_torque_ratio: 1.5\n"
                   "control_messages: false\n"
+                  "key_file: \"" + source_path("deploy/keys/drive_link.key") + "\"\n"
                   "fault_injection:\n  seed: 1\n"
                   "  drop_percent: " + number_text(injection.drop_percent) + "\n"
                   "  corrupt_crc_percent: " + number_text(injection.corrupt_crc_percent) + "\n"

@@ -33,7 +33,12 @@ TEST_F(DriveEmulatorCore, IdentityReplyDescribesTheRobotsDrives) {
   EXPECT_EQ(id.sample_time, setup_.deploy.Ts);
   EXPECT_EQ(id.watchdog_timeout, 0.05);
   EXPECT_EQ(id.version_minor, emulator::kVersionMinor);
+  // Proposed, not yet active: the first target frame with a valid MAC confirms it.
+  EXPECT_FALSE(e.has_session());
+  EXPECT_TRUE(e.has_pending_session());
+  ASSERT_TRUE(bridge.cycle(cw::kShutdown, 0.0));
   EXPECT_TRUE(e.has_session());
+  EXPECT_FALSE(e.has_pending_session());
 }
 
 TEST_F(DriveEmulatorCore, TargetFramesBeforeTheHandshakeOrFromAnotherPeerAreDropped) {
@@ -93,7 +98,7 @@ TEST_F(DriveEmulatorCore, DuplicateAndOlderFramesAreDroppedAndNeverApplied) {
   Buffer& f = bridge.frame_bytes();
   const std::size_t n = bridge.last_size();
   f[8] = static_cast<std::uint8_t>(f[8] - 1);
-  reseal(f.data(), n);
+  bridge.seal(f.data(), n);
   EXPECT_EQ(bridge.raw(f.data(), n).size, 0u);
   EXPECT_EQ(e.plant().sample(), samples);
   EXPECT_EQ(e.stats().count(emulator::DropReason::kOutOfSequence), 1u);
@@ -122,6 +127,7 @@ TEST_F(DriveEmulatorCore, CorruptOrMalformedFramesAreCountedByReason) {
   three.sequence = 1000;
   three.drive_count = 3;
   const std::size_t m = dp::encode(three, f.data(), f.size());
+  bridge.seal(f.data(), m);
   EXPECT_EQ(bridge.raw(f.data(), m).size, 0u);
   EXPECT_EQ(e.stats().count(emulator::DropReason::kBadDriveCount), 1u);
 
@@ -131,6 +137,7 @@ TEST_F(DriveEmulatorCore, CorruptOrMalformedFramesAreCountedByReason) {
   bad.drive_count = 4;
   bad.drives[1].torque = std::numeric_limits<double>::quiet_NaN();
   const std::size_t k = dp::encode(bad, f.data(), f.size());
+  bridge.seal(f.data(), k);
   EXPECT_EQ(bridge.raw(f.data(), k).size, 0u);
   EXPECT_EQ(e.stats().count(emulator::DropReason::kNonFinite), 1u);
   EXPECT_EQ(e.stats().target_frames, 1u);
@@ -332,19 +339,27 @@ TEST_F(DriveEmulatorCore, ReplyInjectionsCorruptDelayOrLoseTheAnswer) {
   EXPECT_EQ(e.plant().sample(), 2u);  // the drives ran the sample; only its answer was lost
 }
 
-TEST_F(DriveEmulatorCore, NewSessionQuickStopsEnabledDrives) {
+TEST_F(DriveEmulatorCore, ConfirmedNewSessionQuickStopsEnabledDrivesAndTakesOver) {
   emulator::DriveEmulator e;
   e.configure(setup_);
   TestBridge bridge(e);
   dp::IdentityReply id;
   ASSERT_TRUE(bridge.identify(id));
   bridge.enable_all();
+  // A restarted bridge (it holds the key) on another port: its request only proposes.
   TestBridge other(e, dp::Endpoint{0x7F000001u, 47096});
   ASSERT_TRUE(other.identify(id));
-  EXPECT_EQ(e.drive(0).state(), DriveState::kQuickStopActive);
-  EXPECT_EQ(e.drive(0).fault_code(), FaultCode::kSessionRestart);
+  EXPECT_EQ(e.drive(0).state(), DriveState::kOperationEnabled);
+  EXPECT_EQ(e.session_peer().port, 47098);
+  ASSERT_TRUE(bridge.cycle(cw::kEnableOperation, 0.0));  // the running bridge keeps control
+  // Its first target frame confirms it: quick stop, and the old peer is foreign now.
+  dp::ActualFrame a;
+  ASSERT_TRUE(other.cycle(cw::kShutdown, 0.0, &a));
+  EXPECT_EQ(a.drives[0].fault_code, FaultCode::kSessionRestart);
   EXPECT_EQ(e.session_peer().port, 47096);
-  EXPECT_FALSE(bridge.cycle(cw::kEnableOperation, 0.0));  // the old peer is foreign now
+  EXPECT_EQ(e.stats().session_restart_stops, 1u);
+  EXPECT_FALSE(bridge.cycle(cw::kEnableOperation, 0.0));
+  EXPECT_EQ(e.stats().count(emulator::DropReason::kForeignPeer), 1u);
 }
 
 TEST_F(DriveEmulatorCore, BurstOfInvalidFramesFaultsEnabledDrives) {

@@ -36,14 +36,14 @@ TEST(Crc32, EmptyInputGivesZeroAndChunksGiveTheWholeCrc) {
 // --- Frames ---
 
 TEST(DriveFrames, SizesMatchTheDocumentedTable) {
-  EXPECT_EQ(dp::frame_size(FrameType::kTarget, 4), 72u);
-  EXPECT_EQ(dp::frame_size(FrameType::kActual, 4), 168u);
-  EXPECT_EQ(dp::frame_size(FrameType::kIdentityRequest, 0), 24u);
-  EXPECT_EQ(dp::frame_size(FrameType::kIdentityReply, 4), 144u);
-  EXPECT_EQ(dp::frame_size(FrameType::kControl, 0), 40u);
-  EXPECT_EQ(dp::frame_size(FrameType::kControlReply, 0), 40u);
-  EXPECT_EQ(dp::frame_size(FrameType::kTarget, 8), 120u);
-  EXPECT_EQ(dp::kMaxFrameSize, 296u);
+  EXPECT_EQ(dp::frame_size(FrameType::kTarget, 4), 88u);
+  EXPECT_EQ(dp::frame_size(FrameType::kActual, 4), 184u);
+  EXPECT_EQ(dp::frame_size(FrameType::kIdentityRequest, 0), 56u);
+  EXPECT_EQ(dp::frame_size(FrameType::kIdentityReply, 4), 176u);
+  EXPECT_EQ(dp::frame_size(FrameType::kControl, 0), 56u);
+  EXPECT_EQ(dp::frame_size(FrameType::kControlReply, 0), 56u);
+  EXPECT_EQ(dp::frame_size(FrameType::kTarget, 8), 136u);
+  EXPECT_EQ(dp::kMaxFrameSize, 312u);
   EXPECT_EQ(dp::frame_size(FrameType::kTarget, 9), 0u);
   EXPECT_EQ(dp::frame_size(FrameType::kTarget, -1), 0u);
 }
@@ -57,9 +57,9 @@ TEST(DriveFrames, HeaderAndFieldsAreLittleEndianAtTheDocumentedOffsets) {
   f.drives[1] = {0xABCD, -2.0};  // binary64 -2.0 = 0xC000000000000000
   Buffer b{};
   const std::size_t n = dp::encode(f, b.data(), b.size());
-  ASSERT_EQ(n, 20u + 2 * 12u + 4u);
+  ASSERT_EQ(n, 20u + 2 * 12u + 16u + 4u);  // header, drives, MAC, CRC
   const std::vector<std::uint8_t> header(b.begin(), b.begin() + 20);
-  const std::vector<std::uint8_t> expected_header = {'P',  'G',  'P',  'C',  1,    1,    2,
+  const std::vector<std::uint8_t> expected_header = {'P',  'G',  'P',  'C',  2,    1,    2,
                                                      0,    0x44, 0x33, 0x22, 0x11, 0x08, 0x07,
                                                      0x06, 0x05, 0x04, 0x03, 0x02, 0x01};
   EXPECT_EQ(header, expected_header);
@@ -120,12 +120,17 @@ TEST(DriveFrames, ActualFrameRoundTripIsTheIdentity) {
 
 TEST(DriveFrames, HandshakeAndControlRoundTripsAreTheIdentity) {
   Buffer b{};
-  dp::IdentityRequest request{0xFFFFFFFEu};
+  dp::IdentityRequest request{0xFFFFFFFEu, {}};
+  for (std::size_t i = 0; i < request.nonce.size(); ++i) {
+    request.nonce[i] = static_cast<std::uint8_t>(0xA0 + i);
+  }
   std::size_t n = dp::encode(request, b.data(), b.size());
-  ASSERT_EQ(n, 24u);
+  ASSERT_EQ(n, 56u);
+  EXPECT_EQ(b[20], 0xA0);  // the nonce right after the header
   dp::IdentityRequest request2;
   ASSERT_EQ(dp::decode(b.data(), n, request2), DecodeStatus::kOk);
   EXPECT_EQ(request2.sequence, request.sequence);
+  EXPECT_EQ(request2.nonce, request.nonce);
 
   dp::IdentityReply reply;
   reply.sequence = 77;
@@ -139,7 +144,7 @@ TEST(DriveFrames, HandshakeAndControlRoundTripsAreTheIdentity) {
   reply.drive_count = 4;
   for (std::size_t i = 0; i < 4; ++i) reply.drives[i] = {20.0 + static_cast<double>(i), 2.0};
   n = dp::encode(reply, b.data(), b.size());
-  ASSERT_EQ(n, 144u);
+  ASSERT_EQ(n, 176u);
   dp::IdentityReply reply2;
   ASSERT_EQ(dp::decode(b.data(), n, reply2), DecodeStatus::kOk);
   EXPECT_EQ(reply2.sequence, 77u);
@@ -160,7 +165,7 @@ TEST(DriveFrames, HandshakeAndControlRoundTripsAreTheIdentity) {
   c.result = dp::ControlResult::kBadDrive;
   c.value = 1.25;
   n = dp::encode(c, FrameType::kControlReply, b.data(), b.size());
-  ASSERT_EQ(n, 40u);
+  ASSERT_EQ(n, 56u);
   dp::ControlMessage c2;
   FrameType type = FrameType::kControl;
   ASSERT_EQ(dp::decode(b.data(), n, c2, type), DecodeStatus::kOk);
@@ -191,7 +196,7 @@ TEST(DriveFrames, MalformedFramesAreRejectedWithTheirReason) {
   const std::size_t n = dp::encode(random_target(rng, 4), good.data(), good.size());
   dp::TargetFrame f;
 
-  EXPECT_EQ(dp::decode(good.data(), 23, f), DecodeStatus::kTooShort);
+  EXPECT_EQ(dp::decode(good.data(), 39, f), DecodeStatus::kTooShort);
   EXPECT_EQ(dp::decode(good.data(), n - 1, f), DecodeStatus::kBadCrc);  // a lost byte
 
   Buffer b = good;
@@ -200,7 +205,7 @@ TEST(DriveFrames, MalformedFramesAreRejectedWithTheirReason) {
   EXPECT_EQ(dp::decode(b.data(), n, f), DecodeStatus::kBadMagic);
 
   b = good;
-  b[4] = 2;  // a future version
+  b[4] = 3;  // a future version (1: the version before sessions)
   reseal(b.data(), n);
   EXPECT_EQ(dp::decode(b.data(), n, f), DecodeStatus::kBadVersion);
 

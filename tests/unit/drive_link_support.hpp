@@ -108,7 +108,16 @@ class TestBridge {
 
   explicit TestBridge(emulator::DriveEmulator& e, dp::Endpoint self = {0x7F000001u, 47098})
       : emulator_(e), self_(self) {
-    client_.configure(kDrivesAt, e.drive_count(), 0);
+    client_.configure(kDrivesAt, e.drive_count(), key, 0);
+    control_key_.set(dp::derive_key(key, dp::kControlLabel));
+  }
+
+  /// The deployment's key: the one the emulator under test was configured with.
+  static inline dp::LinkKey key = {};
+
+  /// Seals a frame of the test's own with this bridge's session key (MAC, then CRC).
+  void seal(std::uint8_t* frame, std::size_t size) const {
+    dp::seal(client_.session_key(), frame, size);
   }
 
   emulator::Outgoing raw(const std::uint8_t* data, std::size_t size) {
@@ -157,6 +166,7 @@ class TestBridge {
     c.fault_code = code;
     c.value = value;
     const std::size_t n = dp::encode(c, FrameType::kControl, frame_.data(), frame_.size());
+    dp::seal(control_key_, frame_.data(), n);
     const emulator::Outgoing o = raw(frame_.data(), n);
     FrameType type = FrameType::kControl;
     return o.size > 0 && dp::decode(reply_.data(), o.size, reply, type) == DecodeStatus::kOk &&
@@ -184,6 +194,7 @@ class TestBridge {
   dp::Endpoint self_;
   dp::DriveClient client_;
   dp::SequenceCounter control_sequence_;
+  dp::MacKey control_key_;
   std::uint64_t sample_ = 0;
   Buffer frame_{}, reply_{};
   std::size_t last_size_ = 0;
@@ -195,6 +206,8 @@ class DriveEmulatorCore : public ::testing::Test {
   void SetUp() override {
     emulator::set_log_quiet(true);
     setup_ = emulator_setup();
+    setup_.config.control_messages = true;  // these tests inject faults (the shipped file: off)
+    TestBridge::key = setup_.key;
   }
   void TearDown() override { emulator::set_log_quiet(false); }
   emulator::EmulatorSetup setup_;
