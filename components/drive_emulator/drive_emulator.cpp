@@ -397,12 +397,9 @@ Outgoing DriveEmulator::on_target(const std::uint8_t* data, std::size_t size,
   const bool from_active = active_.open && from == active_.peer;
   const bool from_pending = proposed_.open && from == proposed_.peer;
   if (!from_active && !from_pending) return drop(DropReason::kForeignPeer);
-  bool confirms = false;
-  if (from_active && dp::verify_mac(active_.key, data, size)) {
-    confirms = false;
-  } else if (from_pending && dp::verify_mac(proposed_.key, data, size)) {
-    confirms = true;
-  } else {
+  const bool current = from_active && dp::verify_mac(active_.key, data, size);
+  const bool confirms = !current && from_pending && dp::verify_mac(proposed_.key, data, size);
+  if (!current && !confirms) {
     // The active session's own frame from another address (a replay from elsewhere: the
     // sender also proposed a session) is foreign; anything else is a forgery.
     if (active_.open && !from_active && dp::verify_mac(active_.key, data, size)) {

@@ -5,6 +5,7 @@
 // attempts / applied / crashed / lost. Ports 47050-47069.
 
 #include "drive_link_support.hpp"
+#include "loop/protocol_drives.hpp"
 
 namespace pgpc {
 namespace {
@@ -175,6 +176,70 @@ TEST(DriveEmulatorLoopback, ForeignSocketCannotStopTheDrivesOrTakeOverTheSession
   RecordProperty("udp_attack_attempts", attempts);
   RecordProperty("udp_attack_applied", applied);
   RecordProperty("udp_attack_lost", lost);
+  emulator::set_log_quiet(false);
+}
+
+bool never_stop() noexcept { return false; }
+
+TEST(DriveEmulatorLoopback, ProtocolDrivesStepAllocatesNothing) {
+  if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
+  emulator::set_log_quiet(true);
+  const emulator::EmulatorSetup setup = emulator_setup();
+  std::unique_ptr<emulator::EmulatorServer> server;
+  for (std::uint16_t p = 47050; p < 47060 && !server; ++p) {
+    try {
+      server = std::make_unique<emulator::EmulatorServer>(setup, dp::Endpoint{0x7F000001u, p});
+    } catch (const std::system_error&) {
+    }
+  }
+  ASSERT_TRUE(server) << "no free UDP port in 47050..47059";
+  std::atomic<bool> stop{false};
+  std::thread thread([&] { server->run(stop); });
+
+  loop::BridgeConfig config;
+  config.drives = server->endpoint().to_string();
+  config.local = "127.0.0.1:0";
+  config.key = setup.key;
+  config.link_timeout = 1.0;  // not what this test is about: a loaded host must not trip it
+  dp::ExpectedDrives expected;
+  const RobotDescription& robot = setup.model->description();
+  expected.drive_count = robot.arm_count();
+  for (std::size_t i = 0; i < robot.arms.size(); ++i) {
+    expected.gear_ratio[i] = robot.arms[i].gear_ratio;
+    expected.torque_limit[i] = robot.arms[i].torque_limit;
+  }
+  expected.sample_time = setup.deploy.Ts;
+  struct Faults final : loop::FaultSink {
+    int count = 0;
+    void fault(const char*) override { ++count; }
+  } faults;
+  loop::MonotonicClock clock(&never_stop);
+  loop::ProtocolDrives drives;
+  drives.open(config, expected, clock, faults);
+  drives.handshake("");
+  drives.enable();
+  loop::DriveReading reading{Eigen::VectorXd::Zero(expected.drive_count),
+                             Eigen::VectorXd::Zero(expected.drive_count), Eigen::VectorXd(), true};
+  const Eigen::VectorXd torque = Eigen::VectorXd::Constant(expected.drive_count, 0.05);
+  drives.start(clock.now_ns());
+  std::size_t allocations = 0;
+  int valid = 0;
+  {
+    test::MallocCounter counter;
+    for (std::uint64_t k = 0; k < 50; ++k) {
+      drives.measure(k, clock.now_ns(), reading);
+      valid += reading.valid ? 1 : 0;
+      drives.step(k, loop::DriveMode::kTorque, torque, clock.now_ns() + 1000000000);
+    }
+    allocations = counter.count();
+  }
+  EXPECT_TRUE(drives.disable());
+  stop = true;
+  thread.join();
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(valid, 50);
+  EXPECT_EQ(faults.count, 0);
+  EXPECT_FALSE(drives.failed());
   emulator::set_log_quiet(false);
 }
 
