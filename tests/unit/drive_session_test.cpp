@@ -9,9 +9,11 @@
 #include <sys/stat.h>
 
 #include <fstream>
+#include <functional>
 #include <iterator>
 
 #include "drive_link_support.hpp"
+#include "loop/bridge_config.hpp"
 
 namespace pgpc {
 namespace {
@@ -190,6 +192,46 @@ TEST(DriveSessionKeyFile, GoodKeyLoadsAndBadFilesAreRefusedWithTheReason) {
   refused(dir + "/drive_link_missing.key", "deploy/drive_link_key");
   refused(dir, "a directory");
   for (const auto& f : {good, open, shortkey, junk, zero}) std::remove(f.c_str());
+}
+
+TEST(DriveSessionKeyFile, BridgeAndEmulatorConfigsNameTheKeyFileAndRefuseAnOpenOne) {
+  const std::string dir = ::testing::TempDir();
+  const std::string key = dir + "/drive_link_cfg.key";
+  {
+    std::FILE* f = std::fopen(key.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs((std::string(64, 'b') + "\n").c_str(), f);
+    std::fclose(f);
+  }
+  ::chmod(key.c_str(), 0600);
+  const std::string bridge = dir + "/drive_link_bridge.yaml";
+  const std::string emu = dir + "/drive_link_emulator.yaml";
+  const auto write = [](const std::string& file, const std::string& text) {
+    std::FILE* f = std::fopen(file.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+  };
+  write(bridge, "key_file: drive_link_cfg.key\n");  // relative to the config file
+  write(emu, "key_file: drive_link_cfg.key\n");
+  EXPECT_EQ(loop::load_bridge_config(bridge).key[0], 0xBB);
+  EXPECT_NE(emulator::load_emulator_config(emu).key_file.find("/drive_link_cfg.key"),
+            std::string::npos);
+  ::chmod(key.c_str(), 0640);
+  for (const auto& load : {std::function<void()>([&] { loop::load_bridge_config(bridge); }),
+                           std::function<void()>([&] { emulator::load_emulator_config(emu); })}) {
+    try {
+      load();
+      ADD_FAILURE() << "a group-readable key was accepted";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("key_file"), std::string::npos) << what;
+      EXPECT_NE(what.find("permissions 0640"), std::string::npos) << what;
+    }
+  }
+  std::remove(key.c_str());
+  std::remove(bridge.c_str());
+  std::remove(emu.c_str());
 }
 
 // --- The attacks of issue 13 against the cores (no sockets) ------------------------------
