@@ -295,6 +295,23 @@ TEST_F(DriveSessionAttack, ForeignIdentityRequestsNeitherStopTheDrivesNorDisplac
   dp::IdentityReply id;
   ASSERT_TRUE(spy.identify(id));  // a genuine sealed request, as a replay would be
   ++attempts;
+  // 4. 500 more with random nonces and MACs (valid CRC), from foreign senders.
+  std::mt19937_64 rng(4231);
+  for (int i = 0; i < 500; ++i) {
+    dp::IdentityRequest r{static_cast<std::uint32_t>(rng()), {}};
+    for (auto& b : r.nonce) b = static_cast<std::uint8_t>(rng());
+    n = dp::encode(r, frame.data(), frame.size());
+    for (std::size_t b = 0; b < dp::kMacSize; ++b) {
+      frame[n - dp::kTrailerSize + b] = static_cast<std::uint8_t>(rng());
+    }
+    reseal(frame.data(), n);
+    ++attempts;
+    const std::uint64_t samples = e.plant().sample();
+    e.handle(frame.data(), n, {0x7F000001u, static_cast<std::uint16_t>(40000 + i)}, bridge.now_ns,
+             out.data(), out.size());
+    if (e.plant().sample() != samples || e.has_pending_session() == false) ++applied;
+  }
+  EXPECT_EQ(e.stats().count(DropReason::kBadMac), 502u);
   lost += lost_cycles(e, bridge, 5);
   if (e.stats().session_restart_stops != 0) ++applied;
   EXPECT_EQ(e.stats().session_restart_stops, 0u);
@@ -341,6 +358,26 @@ TEST_F(DriveSessionAttack, ReplayedAndForgedTargetFramesAreDroppedAndCounted) {
   send(forged.data(), {0x7F000001u, 47098});
   EXPECT_EQ(e.stats().count(DropReason::kBadMac), 2u);
   lost += lost_cycles(e, bridge, 3);
+  // 1,000 more: random MACs on forged frames (valid CRC), and replays of every frame the bridge
+  // sent so far, from its own address, interleaved with its cycles.
+  std::mt19937_64 rng(1913);
+  std::vector<Buffer> sent;
+  for (int round = 0; round < 500; ++round) {
+    f.sequence = static_cast<std::uint32_t>(rng());
+    for (int i = 0; i < f.drive_count; ++i) f.drives[static_cast<std::size_t>(i)].torque = 1.9;
+    ASSERT_EQ(dp::encode(f, forged.data(), forged.size()), n);
+    for (std::size_t b = 0; b < dp::kMacSize; ++b) {
+      forged[n - dp::kTrailerSize + b] = static_cast<std::uint8_t>(rng());
+    }
+    reseal(forged.data(), n);
+    send(forged.data(), {0x7F000001u, 47098});
+    if (round % 50 == 0) {
+      lost += lost_cycles(e, bridge, 1);
+      sent.push_back(bridge.frame_bytes());
+    }
+    send(sent[rng() % sent.size()].data(), {0x7F000001u, 47098});
+  }
+  EXPECT_EQ(e.stats().count(DropReason::kBadMac), 502u);
   EXPECT_EQ(applied, 0);
   EXPECT_EQ(lost, 0);
   report("replayed_and_forged_target_frames", attempts, applied, 0, lost);
