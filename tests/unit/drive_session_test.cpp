@@ -412,6 +412,32 @@ TEST_F(DriveSessionAttack, ForgedOrReplayedActualFramesAreDroppedByTheClient) {
   report("replayed_and_forged_actual_frames", attempts, applied, 0, lost);
 }
 
+TEST_F(DriveSessionAttack, AnOldSessionsIdentityReplyIsRefusedByARestartedBridge) {
+  emulator::DriveEmulator e;
+  e.configure(setup_);
+  dp::IdentityReply id;
+  Buffer old_reply{};
+  std::size_t old_size = 0;
+  {
+    TestBridge first(e);
+    ASSERT_TRUE(first.identify(id));
+    old_reply = first.reply_bytes();
+    old_size = first.last().size > 0 ? first.last().size
+                                     : dp::frame_size(dp::FrameType::kIdentityReply, id.drive_count);
+  }
+  // A restarted bridge: its first request has the same sequence number (0) as the old one's,
+  // so only the MAC (under a key from its new nonce) tells the old reply from a fresh one.
+  TestBridge restarted(e);
+  dp::DriveClient& client = const_cast<dp::DriveClient&>(restarted.client());
+  Buffer request{};
+  const std::size_t n = client.identity_request(request.data(), request.size());
+  ASSERT_GT(n, 0u);
+  EXPECT_EQ(client.receive(old_reply.data(), old_size, TestBridge::kDrivesAt), dp::Received::kDropped);
+  EXPECT_EQ(client.counters().dropped_bad_mac, 1u);
+  EXPECT_FALSE(client.identified());
+  report("old_identity_reply", 1, client.identified() ? 1 : 0, 0, 0);
+}
+
 TEST_F(DriveSessionAttack, ControlMessagesNeedTheControlKeyAndAreOffByDefault) {
   emulator::DriveEmulator e;
   e.configure(setup_);
