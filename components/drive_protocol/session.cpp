@@ -129,6 +129,7 @@ LinkKey load_link_key(const std::string& file) {
     fail(std::string("permissions ") + mode +
          ": a key file must be readable by its owner only (chmod 600 " + file + ")");
   }
+  if (st.st_size > 256) fail("too large for a key file (" + std::to_string(st.st_size) + " bytes)");
   std::ifstream in(file, std::ios::binary);
   if (!in) fail("cannot be read");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -190,8 +190,11 @@ TEST(DriveSessionKeyFile, GoodKeyLoadsAndBadFilesAreRefusedWithTheReason) {
   write(zero, std::string(64, '0'), 0600);
   refused(zero, "all-zero");
   refused(dir + "/drive_link_missing.key", "deploy/drive_link_key");
+  const std::string big = dir + "/drive_link_big.key";
+  write(big, std::string(100000, 'a'), 0600);
+  refused(big, "too large");
   refused(dir, "a directory");
-  for (const auto& f : {good, open, shortkey, junk, zero}) std::remove(f.c_str());
+  for (const auto& f : {good, open, shortkey, junk, zero, big}) std::remove(f.c_str());
 }
 
 TEST(DriveSessionKeyFile, BridgeAndEmulatorConfigsNameTheKeyFileAndRefuseAnOpenOne) {
