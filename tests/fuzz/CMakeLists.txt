@@ -47,3 +47,12 @@ add_fuzzer(config ${PGPC_FUZZ_CORE_SOURCES})
 target_include_directories(config_fuzz PRIVATE ${PGPC_ROOT}/components/core)
 target_link_libraries(config_fuzz PRIVATE Eigen3::Eigen yaml-cpp)
 target_compile_definitions(config_fuzz PRIVATE PGPC_ROOT_DIR="${PGPC_ROOT}")
+
+# The drive protocol's decoders and the MAC (pure C++ over bytes and libcrypto).
+find_package(OpenSSL REQUIRED)
+set(PGPC_DRIVE_PROTOCOL ${PGPC_ROOT}/components/drive_protocol)
+add_fuzzer(drive_protocol ${PGPC_DRIVE_PROTOCOL}/frames.cpp ${PGPC_DRIVE_PROTOCOL}/crc32.cpp
+           ${PGPC_DRIVE_PROTOCOL}/sequence.cpp ${PGPC_DRIVE_PROTOCOL}/session.cpp
+           ${PGPC_DRIVE_PROTOCOL}/drive_client.cpp ${PGPC_DRIVE_PROTOCOL}/drive_state_machine.cpp
+           ${PGPC_DRIVE_PROTOCOL}/fault_codes.cpp ${PGPC_DRIVE_PROTOCOL}/udp_socket.cpp)
+target_link_libraries(drive_protocol_fuzz PRIVATE OpenSSL::Crypto)
