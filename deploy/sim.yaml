@@ -18,6 +18,12 @@ dds:
   domain_id: 42
   qos_profiles: qos/profiles.xml
   transport: shm         # shm (shared memory and UDP loopback) | udp (UDP only, e.g. across hosts)
+# DDS Security (on by default; `enabled: false` turns it off, with a warning at start): every
+# component authenticates with its certificate, acts only within its signed permissions (only the
+# allocator writes drive_command, ...), and everything on the wire is encrypted. `dir` holds the
+# CAs, certificates, keys, governance and permissions; deploy/security/make_security makes and
+# renews them there (the launcher runs it at every start). Outside git: keys are never committed.
+security: {dir: ../build/security}
 processes:
   trajectory_planner: {config: ../config/trajectories/default.yaml}
   gpc_controller:     {config: ../config/controllers/fig3a.yaml}

@@ -61,7 +61,8 @@ add_library(pgpc_dds STATIC
   validating_transport.cpp
   endpoint.cpp
   topics.cpp
-  status_publisher.cpp)
+  status_publisher.cpp
+  status_readers.cpp)
 # Consumers include "dds/participant.hpp" etc., as core's headers are "robot/...".
 target_include_directories(pgpc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator fastrtps fastcdr

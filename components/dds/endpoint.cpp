@@ -15,6 +15,8 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 
+#include <fastdds/dds/log/Log.hpp>
+
 #include "dds/detail/participant_impl.hpp"
 #include "dds/detail/stop_condition.hpp"
 #include "dds/shutdown.hpp"
@@ -77,39 +79,57 @@ bool poll_matched(const Matched& matched, std::size_t count, std::chrono::millis
   }
 }
 
+std::string with_partition(const std::string& partition) {
+  return partition.empty() ? std::string() : " in partition \"" + partition + "\"";
+}
+
+/// Why Fast DDS may have refused an endpoint.
+std::string refusal(const ParticipantImpl& p) {
+  return p.options.security
+             ? "DDS Security: the permissions of this participant (" +
+                   p.options.security->permissions +
+                   ") do not allow it, or the Fast DDS log above says why"
+             : "the Fast DDS log above says why";
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
 
 struct WriterEndpoint::Impl {
   std::shared_ptr<ParticipantImpl> participant;
+  fdds::Publisher* publisher = nullptr;
   fdds::DataWriter* writer = nullptr;
 };
 
 WriterEndpoint::WriterEndpoint(Participant& participant, const TopicDescriptor& descriptor,
-                               const std::string& profile)
+                               const std::string& profile, const std::string& partition)
     : impl_(std::make_unique<Impl>()) {
   impl_->participant = participant.impl();
   ParticipantImpl& p = *impl_->participant;
   fdds::Topic& topic = p.topic(descriptor);
 
   fdds::DataWriterQos qos;
-  if (p.publisher->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+  fdds::Publisher& publisher = p.publisher_for(partition);
+  if (publisher.get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("QoS profiles " + p.options.qos_file + ": no data_writer profile \"" +
                              profile + "\" (topic " + descriptor.topic_name + ")");
   }
-  if (p.options.transport == Transport::kUdp) qos.data_sharing().off();
+  // Fast DDS refuses data sharing under DDS Security's protection.
+  if (p.options.transport == Transport::kUdp || p.options.security) qos.data_sharing().off();
 
-  impl_->writer = p.publisher->create_datawriter(&topic, qos);
+  impl_->publisher = &publisher;
+  impl_->writer = publisher.create_datawriter(&topic, qos);
   if (impl_->writer == nullptr) {
+    eprosima::fastdds::dds::Log::Flush();
     throw std::runtime_error(std::string("cannot create the writer of ") + descriptor.topic_name +
-                             " with profile \"" + profile + "\" (" + p.where() +
-                             "); the Fast DDS log above says why");
+                             with_partition(partition) + " with profile \"" + profile + "\" (" +
+                             p.where() + "); " + refusal(p));
   }
 }
 
 WriterEndpoint::~WriterEndpoint() {
-  impl_->participant->publisher->delete_datawriter(impl_->writer);
+  impl_->publisher->delete_datawriter(impl_->writer);
 }
 
 bool WriterEndpoint::write(const void* sample) noexcept {
@@ -135,6 +155,7 @@ bool WriterEndpoint::wait_for_acknowledgments(std::chrono::milliseconds timeout)
 
 struct ReaderEndpoint::Impl {
   std::shared_ptr<ParticipantImpl> participant;
+  fdds::Subscriber* subscriber = nullptr;
   fdds::DataReader* reader = nullptr;
   fdds::ReadCondition* unread = nullptr;
   fdds::WaitSet wait_set;
@@ -143,29 +164,32 @@ struct ReaderEndpoint::Impl {
 };
 
 ReaderEndpoint::ReaderEndpoint(Participant& participant, const TopicDescriptor& descriptor,
-                               const std::string& profile)
+                               const std::string& profile, const std::string& partition)
     : impl_(std::make_unique<Impl>()) {
   impl_->participant = participant.impl();
   ParticipantImpl& p = *impl_->participant;
   fdds::Topic& topic = p.topic(descriptor);
 
   fdds::DataReaderQos qos;
-  if (p.subscriber->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+  fdds::Subscriber& subscriber = p.subscriber_for(partition);
+  if (subscriber.get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
     throw std::runtime_error("QoS profiles " + p.options.qos_file + ": no data_reader profile \"" +
                              profile + "\" (topic " + descriptor.topic_name + ")");
   }
-  if (p.options.transport == Transport::kUdp) qos.data_sharing().off();
+  if (p.options.transport == Transport::kUdp || p.options.security) qos.data_sharing().off();
 
-  impl_->reader = p.subscriber->create_datareader(&topic, qos);
+  impl_->subscriber = &subscriber;
+  impl_->reader = subscriber.create_datareader(&topic, qos);
   if (impl_->reader == nullptr) {
+    eprosima::fastdds::dds::Log::Flush();
     throw std::runtime_error(std::string("cannot create the reader of ") + descriptor.topic_name +
-                             " with profile \"" + profile + "\" (" + p.where() +
-                             "); the Fast DDS log above says why");
+                             with_partition(partition) + " with profile \"" + profile + "\" (" +
+                             p.where() + "); " + refusal(p));
   }
   impl_->unread = impl_->reader->create_readcondition(
       fdds::NOT_READ_SAMPLE_STATE, fdds::ANY_VIEW_STATE, fdds::ANY_INSTANCE_STATE);
   if (impl_->unread == nullptr) {
-    p.subscriber->delete_datareader(impl_->reader);
+    subscriber.delete_datareader(impl_->reader);
     throw std::runtime_error(std::string("cannot create the read condition of ") +
                              descriptor.topic_name);
   }
@@ -178,7 +202,7 @@ ReaderEndpoint::~ReaderEndpoint() {
   impl_->wait_set.detach_condition(stop_condition());
   impl_->wait_set.detach_condition(*impl_->unread);
   impl_->reader->delete_readcondition(impl_->unread);
-  impl_->participant->subscriber->delete_datareader(impl_->reader);
+  impl_->subscriber->delete_datareader(impl_->reader);
 }
 
 TakeResult ReaderEndpoint::take(void* sample) noexcept {
@@ -211,6 +235,8 @@ std::size_t ReaderEndpoint::matched() const noexcept {
 bool ReaderEndpoint::wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const {
   return poll_matched([this] { return matched(); }, count, timeout);
 }
+
+fdds::ReadCondition& ReaderEndpoint::unread_condition() noexcept { return *impl_->unread; }
 
 }  // namespace detail
 }  // namespace pgpc::dds

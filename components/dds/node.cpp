@@ -240,19 +240,43 @@ void Node::start_dds() {
   // several hosts, so every interface until the deploy file can name them (dds.interfaces, to
   // come: then options.interfaces = deploy_.interfaces).
   if (options.transport == dds::Transport::kUdp) options.interfaces.clear();
+  if (deploy_.security.enabled) {
+    if (deploy_.security.dir.empty()) {
+      throw ConfigError(deploy_.source +
+                        ": security.dir: missing: DDS Security is on by default and needs the "
+                        "directory deploy/security/make_security fills (e.g. security: {dir: "
+                        "../build/security}); `security: {enabled: false}` turns it off");
+    }
+    options.security = dds::security_files(deploy_.security.dir, component_.name);
+    try {
+      dds::check_security_files(*options.security);
+    } catch (const std::exception& e) {
+      throw ConfigError(deploy_.source + ": security.dir: " + e.what());
+    }
+  } else {
+    dds::log_warn("DDS Security is OFF (%s: security.enabled: false): any participant on domain "
+                  "%u can read every topic and command the robot",
+                  deploy_.source.c_str(), options.domain_id);
+  }
   try {
     participant_ = std::make_unique<dds::Participant>(options);
   } catch (const std::exception& e) {
-    throw ConfigError(deploy_.source + ": dds.qos_profiles: " + e.what());
+    throw ConfigError(deploy_.source + (options.security ? ": dds/security: " : ": dds.qos_profiles: ") +
+                      e.what());
   }
   status_ = std::make_unique<dds::StatusPublisher>(*participant_, component_.name);
   notify_own();
-  status_reader_ = std::make_unique<dds::Reader<ComponentStatus>>(*participant_);
+  std::vector<std::string> peers;
+  for (const char* name : kComponents) {
+    if (std::string_view(name) != component_.name) peers.emplace_back(name);
+  }
+  status_reader_ = std::make_unique<dds::StatusReaders>(*participant_, peers);
   startup_deadline_ = Clock::now() + kStartupTimeout;
   watching_.store(true);
   watcher_ = std::thread([this] { watch_status(); });
-  dds::log_info("domain %u, %s transport, %s, waiting for peers", options.domain_id,
-                deploy_.transport.c_str(), to_string(deploy_.timing));
+  dds::log_info("domain %u, %s transport, %s, DDS Security %s, waiting for peers",
+                options.domain_id, deploy_.transport.c_str(), to_string(deploy_.timing),
+                options.security ? "on" : "OFF");
 }
 
 dds::Participant& Node::participant() {
@@ -508,6 +532,7 @@ void Node::write_stats(int exit_code) const {
       << "  \"dropped\": " << (status_ ? status_->dropped() : 0) << ",\n"
       << "  \"deadline_misses\": " << (status_ ? status_->deadline_misses() : 0);
   for (const auto& [key, value] : stats_) out << ",\n  " << json_string(key) << ": " << value;
+  if (status_reader_) out << ",\n  \"status_impostors\": " << status_reader_->impostors();
   if (participant_) {
     // The UDP datagrams the RTPS validator passed on and dropped (by reason, the non-zero ones).
     const dds::RtpsCounts rtps = participant_->rtps_counts();

@@ -55,6 +55,7 @@
 #include "dds/reader.hpp"
 #include "dds/shutdown.hpp"
 #include "dds/status_publisher.hpp"
+#include "dds/status_readers.hpp"
 #include "dds/topics.hpp"
 #include "dds/writer.hpp"
 
@@ -67,6 +68,12 @@ enum ExitCode : int { kExitOk = 0, kExitFault = 1, kExitUsage = 2, kExitConfig =
 inline constexpr std::array<const char*, 4> kClockClients = {"trajectory_planner", "gpc_controller",
                                                              "drive_allocator", "recorder"};
 bool is_clock_client(std::string_view name) noexcept;
+/// Every component that joins DDS: the clock clients and the two clock owners. Each has its own
+/// identity and permissions (deploy/security/make_security) and its own status partition; a
+/// process listens to pgpc/status in the partitions of the others (status_readers.hpp).
+inline constexpr std::array<const char*, 6> kComponents = {
+    "trajectory_planner", "gpc_controller", "drive_allocator", "recorder", "plant_simulator",
+    "hardware_bridge"};
 
 /// Start-up: peers matched and every client READY within this, else a fault naming what is
 /// missing.
@@ -153,9 +160,11 @@ class Node {
 
   // --- Start-up ---------------------------------------------------------------------------
 
-  /// Creates the participant (domain, dds.qos_profiles, dds.transport), the status publisher
+  /// Creates the participant (domain, dds.qos_profiles, dds.transport, DDS Security with this
+  /// component's files in security.dir unless security.enabled is false), the status publisher
   /// (STARTING) and the status watcher. Call once, after the core objects are configured.
-  /// Throws ConfigError naming dds.qos_profiles when Fast DDS rejects the profiles.
+  /// Throws ConfigError naming dds.qos_profiles when Fast DDS rejects the profiles, and
+  /// security.dir (and the file) when a security file is missing or refused.
   void start_dds();
   dds::Participant& participant();
   dds::StatusPublisher& status();
@@ -262,7 +271,7 @@ class Node {
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::StatusPublisher> status_;
-  std::unique_ptr<dds::Reader<ComponentStatus>> status_reader_;
+  std::unique_ptr<dds::StatusReaders> status_reader_;
   std::chrono::steady_clock::time_point startup_deadline_{};
 
   // Watcher thread and what it saw.

@@ -14,11 +14,15 @@
 #include <ifaddrs.h>
 #include <netinet/in.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "dds/detail/participant_impl.hpp"
@@ -75,7 +79,56 @@ void check_interfaces(const std::vector<std::string>& interfaces) {
   }
 }
 
+/// A file:// URI of an absolute path (what Fast DDS's security properties take).
+std::string file_uri(const std::string& path) { return "file://" + path; }
+
 }  // namespace
+
+SecurityFiles security_files(const std::string& dir, const std::string& component) {
+  const std::string d = dir.empty() || dir.back() == '/' ? dir : dir + "/";
+  SecurityFiles f;
+  f.identity_ca = d + "identity_ca.cert.pem";
+  f.identity_certificate = d + component + ".cert.pem";
+  f.private_key = d + component + ".key.pem";
+  f.permissions_ca = d + "permissions_ca.cert.pem";
+  f.governance = d + "governance.p7s";
+  f.permissions = d + component + ".permissions.p7s";
+  return f;
+}
+
+void check_security_files(const SecurityFiles& files) {
+  const std::pair<const char*, const std::string*> named[] = {
+      {"identity CA certificate", &files.identity_ca},
+      {"identity certificate", &files.identity_certificate},
+      {"private key", &files.private_key},
+      {"permissions CA certificate", &files.permissions_ca},
+      {"governance", &files.governance},
+      {"permissions", &files.permissions}};
+  for (const auto& [what, path] : named) {
+    struct stat info {};
+    const bool exists = !path->empty() && ::stat(path->c_str(), &info) == 0;
+    std::string problem;
+    if (path->empty()) {
+      problem = "no file given";
+    } else if (!exists) {
+      problem = "no such file";
+    } else if (!S_ISREG(info.st_mode)) {
+      problem = "not a regular file";
+    } else if (::access(path->c_str(), R_OK) != 0) {
+      problem = "not readable";
+    }
+    if (!problem.empty()) {
+      throw std::runtime_error("DDS Security: " + std::string(what) + " " + *path + ": " +
+                               problem +
+                               " (deploy/security/make_security DIR makes the files of a "
+                               "deployment)");
+    }
+    if (path->front() != '/') {
+      throw std::runtime_error("DDS Security: " + std::string(what) + " " + *path +
+                               ": must be an absolute path");
+    }
+  }
+}
 
 Transport parse_transport(std::string_view name) {
   if (name == "shm") return Transport::kShm;
@@ -126,6 +179,25 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
                              options.participant_profile + "\"");
   }
   qos.name(options.name);
+  if (options.security) {
+    // The builtin plugins (compiled into Debian's Fast DDS): authentication by certificate,
+    // access control by the signed governance and permissions, AES-GCM crypto.
+    const SecurityFiles& files = *options.security;
+    check_security_files(files);
+    auto& properties = qos.properties().properties();
+    const auto set = [&properties](const std::string& name, const std::string& value) {
+      properties.emplace_back(name, value);
+    };
+    set("dds.sec.auth.plugin", "builtin.PKI-DH");
+    set("dds.sec.auth.builtin.PKI-DH.identity_ca", file_uri(files.identity_ca));
+    set("dds.sec.auth.builtin.PKI-DH.identity_certificate", file_uri(files.identity_certificate));
+    set("dds.sec.auth.builtin.PKI-DH.private_key", file_uri(files.private_key));
+    set("dds.sec.access.plugin", "builtin.Access-Permissions");
+    set("dds.sec.access.builtin.Access-Permissions.permissions_ca", file_uri(files.permissions_ca));
+    set("dds.sec.access.builtin.Access-Permissions.governance", file_uri(files.governance));
+    set("dds.sec.access.builtin.Access-Permissions.permissions", file_uri(files.permissions));
+    set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+  }
 
   // The deployment's transport choice replaces whatever the profile says about transports.
   // Built by hand rather than Fast DDS's built-in ones (UDPv4 on every interface + SHM), with
@@ -155,15 +227,53 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
 
   participant = factory->create_participant(options.domain_id, qos);
   if (participant == nullptr) {
-    throw std::runtime_error("cannot create the DDS participant (" + where() + ")");
+    eprosima::fastdds::dds::Log::Flush();  // its reason, before ours
+    throw std::runtime_error(
+        "cannot create the DDS participant (" + where() + ")" +
+        (options.security ? std::string("; DDS Security refused the identity, governance or "
+                                        "permissions files (the Fast DDS log above says which; "
+                                        "an expired certificate is renewed by running "
+                                        "deploy/security/make_security again)")
+                          : std::string()));
   }
-  publisher = participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (publisher == nullptr || subscriber == nullptr) {
+  try {
+    publisher = &publisher_for("");
+    subscriber = &subscriber_for("");
+  } catch (...) {
     participant->delete_contained_entities();
     factory->delete_participant(participant);
-    throw std::runtime_error("cannot create the DDS publisher/subscriber (" + where() + ")");
+    throw;
   }
+}
+
+fdds::Publisher& ParticipantImpl::publisher_for(const std::string& partition) {
+  std::lock_guard<std::mutex> lock(groups_mutex_);
+  const auto found = publishers_.find(partition);
+  if (found != publishers_.end()) return *found->second;
+  fdds::PublisherQos qos = participant->get_default_publisher_qos();
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  fdds::Publisher* created = participant->create_publisher(qos);
+  if (created == nullptr) {
+    throw std::runtime_error("cannot create the DDS publisher of partition \"" + partition +
+                             "\" (" + where() + ")");
+  }
+  publishers_.emplace(partition, created);
+  return *created;
+}
+
+fdds::Subscriber& ParticipantImpl::subscriber_for(const std::string& partition) {
+  std::lock_guard<std::mutex> lock(groups_mutex_);
+  const auto found = subscribers_.find(partition);
+  if (found != subscribers_.end()) return *found->second;
+  fdds::SubscriberQos qos = participant->get_default_subscriber_qos();
+  if (!partition.empty()) qos.partition().push_back(partition.c_str());
+  fdds::Subscriber* created = participant->create_subscriber(qos);
+  if (created == nullptr) {
+    throw std::runtime_error("cannot create the DDS subscriber of partition \"" + partition +
+                             "\" (" + where() + ")");
+  }
+  subscribers_.emplace(partition, created);
+  return *created;
 }
 
 ParticipantImpl::~ParticipantImpl() {
@@ -197,7 +307,9 @@ std::string ParticipantImpl::where() const {
   for (const std::string& address : options.interfaces) udp += (udp.empty() ? "" : ",") + address;
   return "domain " + std::to_string(options.domain_id) + ", profiles " + options.qos_file +
          ", transport " + to_string(options.transport) + ", UDP on " +
-         (udp.empty() ? std::string("every interface") : udp);
+         (udp.empty() ? std::string("every interface") : udp) +
+         (options.security ? ", DDS Security with " + options.security->identity_certificate
+                           : std::string(", DDS Security off"));
 }
 
 }  // namespace detail

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -40,6 +41,27 @@ enum class Transport {
 Transport parse_transport(std::string_view name);
 const char* to_string(Transport transport) noexcept;
 
+/// DDS Security with Fast DDS's builtin plugins (PKI-DH authentication, Access-Permissions,
+/// AES-GCM-GMAC crypto): the files of one participant's identity and permissions, absolute
+/// paths. deploy/security/make_security makes them; security_files() names them.
+struct SecurityFiles {
+  std::string identity_ca;           ///< identity CA certificate (PEM)
+  std::string identity_certificate;  ///< this participant's certificate (PEM), from that CA
+  std::string private_key;           ///< its private key (PEM)
+  std::string permissions_ca;        ///< permissions CA certificate (PEM)
+  std::string governance;            ///< domain governance, S/MIME signed by the permissions CA
+  std::string permissions;           ///< this participant's permissions, S/MIME signed
+};
+
+/// The files of `component` in a directory made by deploy/security/make_security:
+/// identity_ca.cert.pem, <component>.cert.pem, <component>.key.pem, permissions_ca.cert.pem,
+/// governance.p7s, <component>.permissions.p7s.
+SecurityFiles security_files(const std::string& dir, const std::string& component);
+
+/// Throws std::runtime_error naming the first of `files` that is missing or not a readable
+/// regular file (and how to make them).
+void check_security_files(const SecurityFiles& files);
+
 struct ParticipantOptions {
   /// DDS domain id, 0..232 (the UDP port mapping ends there).
   std::uint32_t domain_id = 0;
@@ -58,6 +80,10 @@ struct ParticipantOptions {
   std::vector<std::string> interfaces = {"127.0.0.1"};
   /// Bounds the RTPS validator applies to every UDP datagram (rtps_validator.hpp).
   RtpsLimits rtps_limits;
+  /// DDS Security on with these files; empty: off (no authentication, nothing encrypted).
+  /// With it on, data sharing is off on every endpoint (Fast DDS refuses it under
+  /// protection): samples go as protected RTPS over SHM or UDP.
+  std::optional<SecurityFiles> security;
 };
 
 class Participant {
@@ -69,6 +95,7 @@ class Participant {
   Participant& operator=(const Participant&) = delete;
 
   const ParticipantOptions& options() const noexcept;
+  bool secure() const noexcept { return options().security.has_value(); }
   /// The UDP datagrams received so far, by validator verdict (accepted and dropped).
   RtpsCounts rtps_counts() const noexcept;
 

@@ -34,9 +34,12 @@ class Reader {
  public:
   /// Throws std::runtime_error if the profile is not in the participant's XML file or the
   /// DataReader cannot be created.
+  /// `partition`: the DDS partition of its subscriber ("" the default one; pgpc/status uses
+  /// one per component, see status_publisher.hpp).
   explicit Reader(Participant& participant,
-                  const std::string& profile = TopicTraits<T>::kReaderProfile)
-      : endpoint_(participant, TopicTraits<T>::descriptor(), profile) {}
+                  const std::string& profile = TopicTraits<T>::kReaderProfile,
+                  const std::string& partition = std::string())
+      : endpoint_(participant, TopicTraits<T>::descriptor(), profile, partition) {}
 
   /// Takes the oldest unread sample into `sample` (sequences resized within their reserved
   /// capacity). kOutOfBounds: a sequence exceeded its IDL bound; `sample` then holds garbage

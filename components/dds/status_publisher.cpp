@@ -32,7 +32,7 @@ const char* to_string(ComponentState state) noexcept {
 
 StatusPublisher::StatusPublisher(Participant& participant, std::string_view component,
                                  std::chrono::milliseconds heartbeat, const std::string& profile)
-    : writer_(participant, profile), heartbeat_(heartbeat) {
+    : writer_(participant, profile, std::string(component)), heartbeat_(heartbeat) {
   if (component.empty() || component.size() > kMaxName) {
     throw std::invalid_argument("status: component name must have 1.." + std::to_string(kMaxName) +
                                 " characters, got \"" + std::string(component) + "\"");

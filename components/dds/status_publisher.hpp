@@ -1,6 +1,10 @@
 #pragma once
 // A component's voice on pgpc/status: its lifecycle state, fault text and counters.
 //
+// Written in the DDS partition named after the component, which DDS Security's permissions let
+// only that component's identity write (deploy/security/make_security); readers believe a status
+// only from the partition of the name it carries (status_readers.hpp).
+//
 // Publishes at once on every state change and, from its own thread, every heartbeat period.
 // The counters are atomics: the hot loop calls count_sample()/count_dropped()/
 // count_deadline_miss() without locks or allocation. set_state()/set_fault() write a sample
@@ -24,7 +28,8 @@ namespace pgpc::dds {
 class StatusPublisher {
  public:
   /// Starts in STATE_STARTING and publishes it. `component` (at most 32 characters, else
-  /// std::invalid_argument) is the instance key on the topic. heartbeat > 0.
+  /// std::invalid_argument) is the instance key on the topic and the partition written in.
+  /// heartbeat > 0.
   StatusPublisher(Participant& participant, std::string_view component,
                   std::chrono::milliseconds heartbeat = std::chrono::milliseconds(1000),
                   const std::string& profile = TopicTraits<ComponentStatus>::kWriterProfile);

@@ -25,9 +25,12 @@ class Writer {
  public:
   /// Throws std::runtime_error if the profile is not in the participant's XML file or the
   /// DataWriter cannot be created.
+  /// `partition`: the DDS partition of its publisher ("" the default one; pgpc/status uses
+  /// one per component, see status_publisher.hpp).
   explicit Writer(Participant& participant,
-                  const std::string& profile = TopicTraits<T>::kWriterProfile)
-      : endpoint_(participant, TopicTraits<T>::descriptor(), profile) {}
+                  const std::string& profile = TopicTraits<T>::kWriterProfile,
+                  const std::string& partition = std::string())
+      : endpoint_(participant, TopicTraits<T>::descriptor(), profile, partition) {}
 
   /// False when a sequence exceeds its IDL bound (nothing is sent) or Fast DDS refuses the
   /// sample (e.g. a KEEP_ALL history stayed full for max_blocking_time).

@@ -427,6 +427,11 @@ class BridgeProcess {
       if (!node::accept_command(node_, j, command_.torque(), k, m_, stale_, invalid_commands_)) {
         continue;
       }
+      if (got) {  // the first valid command for k is applied, as in plant_simulator
+        node_.drop("DriveCommand %llu: a second one for the sample (the first is applied)",
+                   static_cast<unsigned long long>(j));
+        continue;
+      }
       const std::int64_t now = dds::monotonic_ns();
       latency_us_.push_back(static_cast<double>(now - published_ns) * 1e-3);
       last_command_ns_ = now;

@@ -121,12 +121,19 @@ class PlantProcess {
     return state_.stamp_ns();
   }
 
-  /// Takes every command waiting; true (and torque_ set) if one is a valid command for k.
+  /// Takes every command waiting (the reader keeps them all: profiles.xml); true (and torque_
+  /// set) if one is a valid command for k. The first valid one for k is applied; another for k
+  /// is dropped and counted, so nothing that comes after the genuine command displaces it.
   bool take_command(std::uint64_t k, std::int64_t published_ns) {
     bool got = false;
     while (commands_->take(command_) == TakeResult::kSample) {
       const std::uint64_t j = command_.sample();
       if (!node::accept_command(node_, j, command_.torque(), k, m_, stale_, invalid_)) continue;
+      if (got) {
+        node_.drop("DriveCommand %llu: a second one for the sample (the first is applied)",
+                   static_cast<unsigned long long>(j));
+        continue;
+      }
       const std::int64_t now = dds::monotonic_ns();
       latency_us_.push_back(static_cast<double>(now - published_ns) * 1e-3);
       last_command_ns_ = now;

@@ -9,6 +9,8 @@ dds:
   domain_id: 42
   qos_profiles: ../qos/profiles.xml
   transport: shm         # shm (shared memory and UDP loopback) | udp (UDP only, e.g. across hosts)
+# DDS Security on (deploy/sim.yaml says what it does); files made by the launcher on first use.
+security: {dir: ../../build/security}
 processes:
   trajectory_planner: {config: ../../config/trajectories/default.yaml}
   gpc_controller:     {config: ../../config/controllers/fig3b.yaml}

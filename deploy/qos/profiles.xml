@@ -150,15 +150,17 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
 
-    <!-- pgpc/drive_command: the consumer sees the newest unread sample, never a stale one. -->
+    <!-- pgpc/drive_command: KEEP_ALL, up to 8 unread: no later sample (a junk one, a duplicate)
+         can displace the genuine command of a sample before the plant or bridge takes it; the
+         consumer takes them all and keeps the first valid one for its sample (QOS.md). -->
     <data_reader profile_name="pgpc_drive_command_reader">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples>
+          <max_samples>8</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>4</max_samples_per_instance>
-          <allocated_samples>4</allocated_samples>
+          <max_samples_per_instance>8</max_samples_per_instance>
+          <allocated_samples>8</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>

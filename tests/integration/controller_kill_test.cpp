@@ -57,16 +57,18 @@ std::set<std::string> data_sharing_files() {
 /// What the test sees on pgpc/status and pgpc/drive_command, from two reader threads.
 class LoopObserver {
  public:
-  explicit LoopObserver(int domain)
-      : participant_([domain] {
+  /// Joins the run's secure domain with the recorder's identity (which may read every topic).
+  LoopObserver(int domain, const std::string& security_dir)
+      : participant_([domain, &security_dir] {
           dds::ParticipantOptions o;
           o.domain_id = static_cast<std::uint32_t>(domain);
           o.qos_file = PGPC_QOS_FILE;
           o.transport = dds::Transport::kShm;
           o.name = "controller_kill_test";
+          o.security = dds::security_files(security_dir, "recorder");
           return o;
         }()),
-        statuses_(participant_),
+        statuses_(participant_, dds::TopicTraits<ComponentStatus>::kReaderProfile, "*"),
         commands_(participant_) {
     status_thread_ = std::thread([this] { watch_statuses(); });
     command_thread_ = std::thread([this] { watch_commands(); });
@@ -159,7 +161,7 @@ TEST(ControllerKill, PlantGoesToZeroTorqueAndTheLauncherNamesTheDeadController) 
 
   const std::set<std::string> shm_before = data_sharing_files();
   std::optional<LoopObserver> watching;
-  watching.emplace(kDomain);
+  watching.emplace(kDomain, deploy.security.dir);
   LoopObserver& observer = *watching;
   auto launcher = start_launcher(options, dir.file("launcher.log"));
   const auto running = observer.wait_for_state("plant_simulator", STATE_RUNNING, 60s);

@@ -121,7 +121,7 @@ class ShippedProfiles : public ::testing::Test {
   fdds::Subscriber* subscriber_ = nullptr;
 };
 
-TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastOne) {
+TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastOneButCommandsKeepAll) {
   for (const std::string topic : {"drive_state", "generalized_force", "drive_command"}) {
     SCOPED_TRACE(topic);
     const fdds::DataWriterQos w = writer_qos("pgpc_" + topic + "_writer");
@@ -139,8 +139,14 @@ TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastOne) {
     const fdds::DataReaderQos r = reader_qos("pgpc_" + topic + "_reader");
     EXPECT_EQ(r.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
     EXPECT_EQ(r.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
-    EXPECT_EQ(r.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
-    EXPECT_EQ(r.history().depth, 1);
+    if (topic == "drive_command") {
+      // Commands cannot be displaced: every unread one is kept until the consumer takes it.
+      EXPECT_EQ(r.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
+      EXPECT_EQ(r.resource_limits().max_samples, 8);
+    } else {
+      EXPECT_EQ(r.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
+      EXPECT_EQ(r.history().depth, 1);
+    }
     EXPECT_EQ(r.endpoint().history_memory_policy,
               eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
   }

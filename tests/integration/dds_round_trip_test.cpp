@@ -206,7 +206,8 @@ TEST(DdsStatus, ALateReaderSeesTheCurrentStateOfEveryComponent) {
   controller.set_state(STATE_RUNNING);
   allocator.set_fault("torque limit exceeded on arm 2");
 
-  Reader<ComponentStatus> launcher(participant);  // joins after the changes
+  // Joins after the changes; every component's partition ("*").
+  Reader<ComponentStatus> launcher(participant, TopicTraits<ComponentStatus>::kReaderProfile, "*");
   ASSERT_TRUE(launcher.wait_for_matched(2, kMatchTimeout));
 
   ComponentStatus status;

@@ -7,8 +7,11 @@
 // true poses exactly. Before the good command of some samples the test injects bad ones (NaN,
 // infinity, too few and too many torques, a command for an older sample carrying a torque that
 // would move the platform visibly); after each it waits until the plant's dropped counter on
-// pgpc/status counts it, so the KEEP_LAST 1 command reader cannot lose one to the next. Any bad
-// command that reached PlantSimulator::step would show in every true pose after it.
+// pgpc/status counts it. After the good command of sample 420 it sends three more at once (NaN,
+// empty, and a second valid-looking command for 420 with large torques): none may displace the
+// good one (the plant's KEEP_ALL command reader and its first-valid-command rule). Any bad
+// command that reached PlantSimulator::step would show in every true pose after it. Security
+// off (the test speaks for several components from one participant).
 
 #include <gtest/gtest.h>
 
@@ -88,16 +91,37 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
        {{"infinite torque", false, [inf](DriveCommand& c, std::uint64_t) { c.torque()[0] = -inf; }},
         {"empty torque", false, [](DriveCommand& c, std::uint64_t) { c.torque().clear(); }}}},
   };
+  // Sent right after the good command of sample k, all at once (no waiting between them): a
+  // dropped command must never displace the genuine one of its sample (issue 12, point 3). The
+  // plant's command reader keeps every unread command (KEEP_ALL) and applies the first valid one
+  // for the sample, so a later copy for k with other torques is a duplicate, dropped.
+  const std::map<std::uint64_t, std::vector<Injection>> after_plan = {
+      {420,
+       {{"NaN torque after the good one", false,
+         [](DriveCommand& c, std::uint64_t) { c.torque()[0] = std::nan(""); }},
+        {"second command for the sample", false,
+         [](DriveCommand& c, std::uint64_t) {
+           for (double& t : c.torque()) t = 0.5;
+         }},
+        {"empty torque after the good one", false,
+         [](DriveCommand& c, std::uint64_t) { c.torque().clear(); }}}},
+  };
   std::uint64_t planned = 0, planned_stale = 0;
-  for (const auto& [k, injections] : plan) {
-    for (const Injection& injection : injections) {
-      ++planned;
-      planned_stale += injection.stale ? 1 : 0;
+  for (const auto* p : {&plan, &after_plan}) {
+    for (const auto& [k, injections] : *p) {
+      for (const Injection& injection : injections) {
+        ++planned;
+        planned_stale += injection.stale ? 1 : 0;
+      }
     }
   }
 
   DeployConfig deploy = load_deploy(source_path("deploy/sim.yaml"));
   ASSERT_EQ(deploy.timing, TimingMode::kLockstep);
+  // The test's one participant stands in for four components and the allocator at once, which
+  // DDS Security's per-component identities forbid (each status partition is one identity's):
+  // this test is of validation and history design, so it runs with security off.
+  deploy.security.enabled = false;
   const std::string deploy_file = write_deploy_file(dir.file("lockstep.yaml"), deploy, kDomain);
 
   dds::Participant participant(participant_options());
@@ -106,7 +130,8 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
   dds::Reader<DriveState> second_state_reader(participant);
   dds::Reader<DriveState> third_state_reader(participant);
   dds::Writer<DriveCommand> commands(participant);
-  dds::Reader<ComponentStatus> statuses(participant);
+  dds::Reader<ComponentStatus> statuses(participant,
+                                        dds::TopicTraits<ComponentStatus>::kReaderProfile, "*");
   std::vector<std::unique_ptr<dds::StatusPublisher>> stand_ins;
   for (const char* name : {"trajectory_planner", "gpc_controller", "drive_allocator", "recorder"}) {
     stand_ins.push_back(std::make_unique<dds::StatusPublisher>(participant, name));
@@ -184,6 +209,17 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
     fill_good();
     ASSERT_EQ(command.torque().size(), m);
     ASSERT_TRUE(commands.write(command));
+    if (const auto it = after_plan.find(k); it != after_plan.end()) {
+      for (const Injection& injection : it->second) {
+        fill_good();
+        injection.spoil(command, k);
+        ASSERT_TRUE(commands.write(command)) << injection.what;
+        ++injected;
+      }
+      EXPECT_EQ(wait_for_dropped(injected), injected)
+          << "the plant did not count the commands sent after the good one of sample " << k
+          << " as dropped within 5 s";
+    }
   }
 
   const auto plant_exit = plant.wait_for(15s);
@@ -208,7 +244,11 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
   report_measurement("plant_dropped_in_stats", *dropped, "");
   EXPECT_EQ(static_cast<std::uint64_t>(*dropped), planned);
   if (stale) {
-    EXPECT_EQ(static_cast<std::uint64_t>(*stale), planned_stale);
+    // A command sent after the good one is stale if the plant had moved on already.
+    std::uint64_t sent_after = 0;
+    for (const auto& [k, injections] : after_plan) sent_after += injections.size();
+    EXPECT_GE(static_cast<std::uint64_t>(*stale), planned_stale);
+    EXPECT_LE(static_cast<std::uint64_t>(*stale), planned_stale + sent_after);
   } else {
     ADD_FAILURE() << "plant_simulator.json has no stale_commands";
   }

@@ -66,6 +66,18 @@ DeployConfig load_deploy_config(const std::string& file) {
   d.transport = dds.choice("transport", {"shm", "udp"}, "shm");
   dds.finish();
 
+  if (root.has("security")) {
+    const ConfigNode s = root.child("security");
+    d.security.enabled = s.boolean("enabled", true);
+    // Absolute: Fast DDS takes the files as file:// URIs.
+    if (s.has("dir")) {
+      d.security.dir = std::filesystem::absolute(resolve_path(s.file(), s.text("dir")))
+                           .lexically_normal()
+                           .string();
+    }
+    s.finish();
+  }
+
   const ConfigNode processes = root.child("processes");
   const auto config_of = [&](const std::string& name) {
     const ConfigNode p = processes.child(name);

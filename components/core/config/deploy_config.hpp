@@ -26,6 +26,14 @@ struct SupervisionConfig {
   double limit_hit_share = 0.05;
 };
 
+/// DDS Security (deploy file key `security`), on by default: each component authenticates with
+/// its certificate and acts within its signed permissions, everything on the wire encrypted.
+/// `dir` holds what deploy/security/make_security makes (the launcher runs it on first use).
+struct SecurityConfig {
+  bool enabled = true;  ///< false: off, with a warning at the start of every process
+  std::string dir;      ///< resolved; required when enabled (checked by the DDS programs)
+};
+
 struct DeployConfig {
   std::string name;
   std::string source;
@@ -38,6 +46,7 @@ struct DeployConfig {
   int domain_id = 0;
   std::string qos_profiles;         ///< Fast DDS XML profiles file
   std::string transport = "shm";    ///< shm (shared memory + UDP loopback) or udp (UDP only)
+  SecurityConfig security;
   // Processes and their configs.
   std::string trajectory;           ///< trajectory_planner config
   std::string controller;           ///< gpc_controller config

@@ -11,6 +11,10 @@
 #include "dds/detail/topic_descriptor.hpp"
 #include "dds/endpoint_status.hpp"
 
+namespace eprosima::fastdds::dds {
+class ReadCondition;
+}  // namespace eprosima::fastdds::dds
+
 namespace pgpc::dds {
 class Participant;
 }  // namespace pgpc::dds
@@ -20,7 +24,7 @@ namespace pgpc::dds::detail {
 class WriterEndpoint {
  public:
   WriterEndpoint(Participant& participant, const TopicDescriptor& descriptor,
-                 const std::string& profile);
+                 const std::string& profile, const std::string& partition);
   ~WriterEndpoint();
   WriterEndpoint(const WriterEndpoint&) = delete;
   WriterEndpoint& operator=(const WriterEndpoint&) = delete;
@@ -38,7 +42,7 @@ class WriterEndpoint {
 class ReaderEndpoint {
  public:
   ReaderEndpoint(Participant& participant, const TopicDescriptor& descriptor,
-                 const std::string& profile);
+                 const std::string& profile, const std::string& partition);
   ~ReaderEndpoint();
   ReaderEndpoint(const ReaderEndpoint&) = delete;
   ReaderEndpoint& operator=(const ReaderEndpoint&) = delete;
@@ -47,6 +51,8 @@ class ReaderEndpoint {
   WaitResult wait(std::chrono::nanoseconds timeout) noexcept;
   std::size_t matched() const noexcept;
   bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const;
+  /// Triggered while an unread sample is there (for a WaitSet over several readers).
+  eprosima::fastdds::dds::ReadCondition& unread_condition() noexcept;
 
  private:
   struct Impl;

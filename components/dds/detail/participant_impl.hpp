@@ -25,6 +25,11 @@ struct ParticipantImpl {
   /// The topic of that descriptor, created (and its type registered) on first use.
   eprosima::fastdds::dds::Topic& topic(const TopicDescriptor& descriptor);
 
+  /// The publisher / subscriber of one partition ("": the default partition, `publisher` and
+  /// `subscriber`), created on first use.
+  eprosima::fastdds::dds::Publisher& publisher_for(const std::string& partition);
+  eprosima::fastdds::dds::Subscriber& subscriber_for(const std::string& partition);
+
   /// Context for error messages: "domain 7, profiles deploy/qos/profiles.xml".
   std::string where() const;
 
@@ -38,6 +43,9 @@ struct ParticipantImpl {
  private:
   std::mutex topics_mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+  std::mutex groups_mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Publisher*> publishers_;
+  std::map<std::string, eprosima::fastdds::dds::Subscriber*> subscribers_;
 };
 
 }  // namespace pgpc::dds::detail

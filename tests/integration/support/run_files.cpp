@@ -7,6 +7,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -75,8 +77,14 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
     << "dds:\n"
     << "  domain_id: " << domain << "\n"
     << "  qos_profiles: " << quoted(d.qos_profiles) << "\n"
-    << "  transport: " << d.transport << "\n"
-    << "processes:\n"
+    << "  transport: " << d.transport << "\n";
+  if (d.security.enabled) {
+    ensure_security_files(d.security.dir);
+    y << "security: {dir: " << quoted(d.security.dir) << "}\n";
+  } else {
+    y << "security: {enabled: false}\n";
+  }
+  y << "processes:\n"
     << "  trajectory_planner: {config: " << quoted(d.trajectory) << "}\n"
     << "  gpc_controller: {config: " << quoted(d.controller) << "}\n"
     << "  drive_allocator: {config: " << quoted(d.allocator) << "}\n"
@@ -88,6 +96,22 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
   y << "}\n" << extra_yaml;
   write_text_file(path, y.str());
   return path;
+}
+
+void ensure_security_files(const std::string& dir) {
+  static std::mutex mutex;
+  static std::set<std::string> made;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (made.count(dir) != 0) return;
+  if (dir.empty()) throw std::runtime_error("ensure_security_files: no security.dir");
+  // The script locks DIR itself (flock): tests of several processes may run it at once.
+  const std::string command = "'" + source_path("deploy/security/make_security") + "' '" + dir +
+                              "' >/dev/null 2>&1";
+  if (std::system(command.c_str()) != 0) {
+    throw std::runtime_error("deploy/security/make_security " + dir + " failed (see " + dir +
+                             "/openssl.log)");
+  }
+  made.insert(dir);
 }
 
 void write_text_file(const std::string& path, const std::string& text) {

@@ -48,6 +48,11 @@ DeployConfig load_deploy(const std::string& file);
 std::string write_deploy_file(const std::string& path, const DeployConfig& deploy, int domain,
                               const std::string& extra_yaml = "");
 
+/// Runs deploy/security/make_security DIR once per process and directory (idempotent: the CAs,
+/// identities, governance and permissions of the deployment; throws if it fails).
+/// write_deploy_file() calls it for a deployment with security on.
+void ensure_security_files(const std::string& dir);
+
 /// Writes `text` to `path` (throws std::runtime_error if it cannot).
 void write_text_file(const std::string& path, const std::string& text);
 
