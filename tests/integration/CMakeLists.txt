@@ -47,10 +47,10 @@ endforeach()
 
 # Lockstep runs (deterministic whatever the load): may run in parallel with anything. The RTPS
 # attack tests (rtps_attack*_test.cpp) use domains 150-159 and their UDP ports (7400 + 250 d ..
-# 7429 + 250 d).
+# 7429 + 250 d); the DDS Security tests (security_test.cpp) domains 200-219.
 add_executable(pgpc_process_tests
   lockstep_test.cpp malformed_command_test.cpp bad_config_test.cpp two_hosts_test.cpp
-  supervision_test.cpp rtps_attack_test.cpp)
+  supervision_test.cpp rtps_attack_test.cpp security_test.cpp)
 # Realtime runs: their timing depends on the CPU being free, so ctest runs them alone.
 add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp
   rtps_attack_realtime_test.cpp)
