@@ -67,6 +67,10 @@ add_library(pgpc_dds STATIC
 target_include_directories(pgpc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator fastrtps fastcdr
                       PRIVATE Threads::Threads)
+# Debian's libfastrtps 2.9.1 is built with DDS Security, but its installed headers do not define
+# HAVE_SECURITY: without it DomainParticipantListener lacks onParticipantAuthentication and its
+# vtable would not be the library's (participant.cpp derives one).
+target_compile_definitions(pgpc_dds PRIVATE HAVE_SECURITY=1)
 pgpc_warnings(pgpc_dds)
 
 # pgpc_node: what every component executable shares (command line, start-up handshake, the

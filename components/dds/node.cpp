@@ -295,9 +295,27 @@ std::chrono::milliseconds Node::startup_left() const {
   return std::max(left, std::chrono::milliseconds(0));
 }
 
+void Node::check_authentication() const {
+  static const std::vector<std::string> components(kComponents.begin(), kComponents.end());
+  const std::vector<std::string> stalled =
+      participant_->unauthenticated_peers(components, kAuthenticationTimeout);
+  if (stalled.empty()) return;
+  std::string list;
+  for (const std::string& name : stalled) list += (list.empty() ? "" : ", ") + name;
+  throw Fault("start-up: DDS Security authentication handshake stalled with " + list +
+              " (discovered, not authenticated within " +
+              std::to_string(kAuthenticationTimeout.count()) + " s)");
+}
+
 void Node::wait_for_peers_impl(const char* topic, std::size_t count,
                                const std::function<bool(std::chrono::milliseconds)>& wait) {
-  if (wait(startup_left())) return;
+  // In slices, so that a stalled authentication handshake is seen within seconds.
+  for (;;) {
+    const auto left = startup_left();
+    if (wait(std::min(left, std::chrono::milliseconds(500)))) return;
+    if (dds::stop_requested() || left.count() == 0) break;
+    check_authentication();
+  }
   if (dds::stop_requested()) throw StopDuringStartup{};
   throw Fault("start-up timeout: " + std::string(topic) + " has not matched " +
               std::to_string(count) + " peer(s) within " +
@@ -415,6 +433,7 @@ void Node::wait_until_ready(const std::vector<std::string>& names) {
     const std::string list = missing();
     if (list.empty()) return;
     if (dds::stop_requested()) throw StopDuringStartup{};
+    check_authentication();
     if (Clock::now() >= startup_deadline_) {
       throw Fault("start-up timeout: not READY on pgpc/status within " +
                   std::to_string(kStartupTimeout.count()) + " s: " + list);

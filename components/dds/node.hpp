@@ -81,6 +81,10 @@ inline constexpr std::chrono::seconds kStartupTimeout{30};
 /// Lockstep safety timeout: the plant waits this long for command k; a writer whose KEEP_ALL
 /// history stays full this long gives up.
 inline constexpr std::chrono::seconds kLockstepTimeout{10};
+/// DDS Security: a component of the stack discovered this long ago and still not authenticated
+/// during start-up is a fault naming it (Participant::unauthenticated_peers: Fast DDS 2.9.1
+/// sometimes stalls a handshake for good); the launcher then starts the run again.
+inline constexpr std::chrono::seconds kAuthenticationTimeout{10};
 /// Poll period of the loops' waits (how often they look at stop requests and lost peers).
 inline constexpr std::chrono::milliseconds kPoll{100};
 /// A peer's writer gone for this long, while the clock owner has not said STOPPED: a fault.
@@ -263,6 +267,9 @@ class Node {
   void take_statuses();
   void notify_own();
   std::chrono::milliseconds startup_left() const;
+  /// Throws Fault if a component of the stack has waited kAuthenticationTimeout for its
+  /// authentication handshake with this one.
+  void check_authentication() const;
 
   Component component_;
   CommandLine command_line_;

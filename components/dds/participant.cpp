@@ -26,6 +26,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "dds/detail/participant_impl.hpp"
+#include "dds/log.hpp"
 #include "dds/validating_transport.hpp"
 
 namespace pgpc::dds {
@@ -225,7 +226,9 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
     transport.user_transports.push_back(std::move(shm));
   }
 
-  participant = factory->create_participant(options.domain_id, qos);
+  if (options.security) authentication = std::make_unique<AuthenticationWatch>();
+  participant = factory->create_participant(options.domain_id, qos, authentication.get(),
+                                            fdds::StatusMask::none());
   if (participant == nullptr) {
     eprosima::fastdds::dds::Log::Flush();  // its reason, before ours
     throw std::runtime_error(
@@ -244,6 +247,61 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
     factory->delete_participant(participant);
     throw;
   }
+}
+
+void AuthenticationWatch::on_participant_discovery(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  const auto& prefix = info.info.m_guid.guidPrefix;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (info.status == Info::DISCOVERED_PARTICIPANT) {
+    // Only participants that offer an identity take part in authentication (one without
+    // security is ignored by the secure ones, not a stalled handshake).
+    if (peers_.count(prefix) != 0 || info.info.identity_token_.class_id().empty()) return;
+    Peer peer{info.info.m_participantName.to_string(), std::chrono::steady_clock::now(), false};
+    const auto early = settled_early_.find(prefix);
+    if (early != settled_early_.end()) {
+      peer.settled = true;
+      settled_early_.erase(early);
+    }
+    peers_.emplace(prefix, std::move(peer));
+  } else if (info.status == Info::REMOVED_PARTICIPANT || info.status == Info::DROPPED_PARTICIPANT) {
+    peers_.erase(prefix);
+  }
+}
+
+void AuthenticationWatch::onParticipantAuthentication(
+    fdds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) {
+  using Info = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo;
+  std::string name = "(not yet discovered)";
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto found = peers_.find(info.guid.guidPrefix);
+    if (found != peers_.end()) {
+      found->second.settled = true;
+      name = found->second.name;
+    } else {
+      settled_early_[info.guid.guidPrefix] = true;
+    }
+  }
+  if (info.status == Info::UNAUTHORIZED_PARTICIPANT) {
+    log_warn("DDS Security: refused participant \"%s\": its authentication failed",
+             name.c_str());
+  }
+}
+
+std::vector<std::string> AuthenticationWatch::unauthenticated(
+    const std::vector<std::string>& names, std::chrono::milliseconds after) const {
+  const auto now = std::chrono::steady_clock::now();
+  std::vector<std::string> stalled;
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& [prefix, peer] : peers_) {
+    if (peer.settled || now - peer.discovered < after) continue;
+    if (std::find(names.begin(), names.end(), peer.name) != names.end()) {
+      stalled.push_back(peer.name);
+    }
+  }
+  return stalled;
 }
 
 fdds::Publisher& ParticipantImpl::publisher_for(const std::string& partition) {
@@ -322,5 +380,11 @@ Participant::~Participant() = default;
 const ParticipantOptions& Participant::options() const noexcept { return impl_->options; }
 
 RtpsCounts Participant::rtps_counts() const noexcept { return impl_->rtps_counters->snapshot(); }
+
+std::vector<std::string> Participant::unauthenticated_peers(
+    const std::vector<std::string>& names, std::chrono::milliseconds after) const {
+  if (!impl_->authentication) return {};
+  return impl_->authentication->unauthenticated(names, after);
+}
 
 }  // namespace pgpc::dds

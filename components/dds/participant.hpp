@@ -6,6 +6,7 @@
 // Readers keep the participant's internals alive (shared ownership), so the order in which
 // a component destroys them does not matter.
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -98,6 +99,15 @@ class Participant {
   bool secure() const noexcept { return options().security.has_value(); }
   /// The UDP datagrams received so far, by validator verdict (accepted and dropped).
   RtpsCounts rtps_counts() const noexcept;
+  /// DDS Security: the names of the remote participants among `names` that this one
+  /// discovered at least `after` ago and has not authenticated (nor refused) since. Fast DDS
+  /// 2.9.1 now and then leaves the handshake of a pair of participants that discover each
+  /// other at start-up stalled for good (seen in about 1 of 10 runs of 5 processes under
+  /// load: neither side ever reports the other authenticated, so their endpoints never
+  /// match); a caller can fail fast instead of waiting out its start-up timeout. Empty without
+  /// security.
+  std::vector<std::string> unauthenticated_peers(const std::vector<std::string>& names,
+                                                 std::chrono::milliseconds after) const;
 
   /// For Writer and Reader.
   const std::shared_ptr<detail::ParticipantImpl>& impl() const noexcept { return impl_; }
