@@ -261,7 +261,8 @@ void Node::start_dds() {
   try {
     participant_ = std::make_unique<dds::Participant>(options);
   } catch (const std::exception& e) {
-    throw ConfigError(deploy_.source + (options.security ? ": dds/security: " : ": dds.qos_profiles: ") +
+    throw ConfigError(deploy_.source +
+                      (options.security ? ": dds / security.dir: " : ": dds.qos_profiles: ") +
                       e.what());
   }
   status_ = std::make_unique<dds::StatusPublisher>(*participant_, component_.name);

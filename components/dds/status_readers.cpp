@@ -72,7 +72,7 @@ TakeResult StatusReaders::take(ComponentStatus& sample) noexcept {
       if (r == TakeResult::kNoData) break;
       if (r != TakeResult::kSample) return r;
       if (sample.name().to_string() != p.name) {
-        ++impostors_;
+        impostors_.fetch_add(1, std::memory_order_relaxed);
         log_warn("pgpc/status: dropped a status in the name of \"%s\" from partition \"%s\"",
                  sample.name().to_string().c_str(), p.name.c_str());
         continue;

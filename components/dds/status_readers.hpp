@@ -13,6 +13,7 @@
 // One WaitSet over every reader's "unread sample" condition and the process-wide stop
 // condition: wait() wakes for any of them. One thread uses an instance (take() and wait()).
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -41,14 +42,14 @@ class StatusReaders {
   /// is counted (impostors()) and skipped.
   TakeResult take(ComponentStatus& sample) noexcept;
   /// Statuses dropped because their name was not their partition's.
-  std::uint64_t impostors() const noexcept { return impostors_; }
+  std::uint64_t impostors() const noexcept { return impostors_.load(std::memory_order_relaxed); }
   /// Matched writers over every partition.
   std::size_t matched() const noexcept;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
-  std::uint64_t impostors_ = 0;
+  std::atomic<std::uint64_t> impostors_{0};  // read from other threads (stats)
 };
 
 }  // namespace pgpc::dds
