@@ -121,17 +121,18 @@ class ShippedProfiles : public ::testing::Test {
   fdds::Subscriber* subscriber_ = nullptr;
 };
 
-TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastOneButCommandsKeepAll) {
+TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastAndCommandsKeepAll) {
   for (const std::string topic : {"drive_state", "generalized_force", "drive_command"}) {
     SCOPED_TRACE(topic);
     const fdds::DataWriterQos w = writer_qos("pgpc_" + topic + "_writer");
     EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
     EXPECT_EQ(w.durability().kind, fdds::VOLATILE_DURABILITY_QOS);
+    // 16 kept for a reader that lags (the recorder; QOS.md says why not 1 under security).
     EXPECT_EQ(w.history().kind, fdds::KEEP_LAST_HISTORY_QOS);
-    EXPECT_EQ(w.history().depth, 1);
+    EXPECT_EQ(w.history().depth, 16);
     EXPECT_EQ(w.endpoint().history_memory_policy,
               eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE);
-    EXPECT_EQ(w.resource_limits().max_samples, 4);
+    EXPECT_EQ(w.resource_limits().max_samples, 16);
     // A lost datagram is repaired within one sample: 2 ms heartbeat, NACKs answered at once.
     EXPECT_EQ(w.reliable_writer_qos().times.heartbeatPeriod, eprosima::fastrtps::Duration_t(0.002));
     EXPECT_EQ(w.reliable_writer_qos().times.nackResponseDelay, eprosima::fastrtps::Duration_t(0.0));
