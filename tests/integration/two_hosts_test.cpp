@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -113,8 +115,7 @@ TEST(TwoHosts, LockstepOverUdpAcrossAVethReproducesGpcOffline) {
   ASSERT_EQ(deploy.timing, TimingMode::kLockstep);
   deploy.transport = "udp";
   const std::string deploy_file = write_deploy_file(dir.file("two_hosts.yaml"), deploy, kDomain);
-  const std::string out = dir.file("run");
-  std::filesystem::create_directories(out);
+  std::string out;
 
   struct Placement {
     const char* name;
@@ -125,27 +126,52 @@ TEST(TwoHosts, LockstepOverUdpAcrossAVethReproducesGpcOffline) {
                                              {"gpc_controller", true},
                                              {"drive_allocator", true},
                                              {"plant_simulator", false}};
-  std::vector<std::unique_ptr<ChildProcess>> processes;
-  for (const Placement& p : placements) {
-    const auto prefix =
-        p.controller_host ? hosts.exec_in_controller_host() : hosts.exec_in_robot_host();
-    const std::string log = dir.file(std::string(p.name) + ".log");
-    processes.push_back(std::make_unique<ChildProcess>(
-        component_command(p.name, deploy_file, kDomain, out, prefix), log, log));
-  }
+  std::string run_dir;
   const auto log_of = [&](const char* name) {
     return std::string(name) + ":\n" +
-           tail_lines(read_text_file(dir.file(std::string(name) + ".log")), 15);
+           tail_lines(read_text_file(run_dir + "/" + std::string(name) + ".log"), 15);
   };
-
-  // The plant ends the run; the others stop when they see it STOPPED.
+  // As the launcher does: a start-up that failed on a stalled DDS Security handshake (a Fast DDS
+  // 2.9.1 fault, deploy/README.md) is started again, up to 3 attempts.
   const auto start = std::chrono::steady_clock::now();
-  for (std::size_t i = placements.size(); i-- > 0;) {  // the plant first
-    const auto status = processes[i]->wait_for(i + 1 == placements.size() ? 90s : 15s);
-    ASSERT_TRUE(status.has_value()) << placements[i].name << " did not stop\n"
-                                    << log_of(placements[i].name) << log_of("plant_simulator");
-    EXPECT_TRUE(status->ok()) << placements[i].name << ": " << status->describe() << "\n"
-                              << log_of(placements[i].name);
+  for (int attempt = 1;; ++attempt) {
+    run_dir = dir.file("attempt-" + std::to_string(attempt));
+    out = run_dir + "/run";
+    std::filesystem::create_directories(out);
+    std::vector<std::unique_ptr<ChildProcess>> processes;
+    for (const Placement& p : placements) {
+      const auto prefix =
+          p.controller_host ? hosts.exec_in_controller_host() : hosts.exec_in_robot_host();
+      const std::string log = run_dir + "/" + std::string(p.name) + ".log";
+      processes.push_back(std::make_unique<ChildProcess>(
+          component_command(p.name, deploy_file, kDomain, out, prefix), log, log));
+    }
+    // The plant ends the run; the others stop when they see it STOPPED.
+    std::vector<std::optional<ExitStatus>> statuses(placements.size());
+    for (std::size_t i = placements.size(); i-- > 0;) {  // the plant first
+      statuses[i] = processes[i]->wait_for(i + 1 == placements.size() ? 90s : 15s);
+    }
+    bool stalled = false;
+    for (const Placement& p : placements) {
+      stalled = stalled || read_text_file(run_dir + "/" + std::string(p.name) + ".log")
+                                   .find("DDS Security authentication handshake stalled") !=
+                               std::string::npos;
+    }
+    if (stalled && attempt < 3) {
+      std::printf("[ RETRY    ] attempt %d: a stalled DDS Security handshake; starting again\n",
+                  attempt);
+      continue;  // the ChildProcess destructors kill and reap what is left
+    }
+    report_measurement("start_attempts", attempt, "");
+    for (std::size_t i = placements.size(); i-- > 0;) {
+      ASSERT_TRUE(statuses[i].has_value()) << placements[i].name << " did not stop\n"
+                                           << log_of(placements[i].name)
+                                           << log_of("plant_simulator");
+      EXPECT_TRUE(statuses[i]->ok()) << placements[i].name << ": " << statuses[i]->describe()
+                                     << "\n"
+                                     << log_of(placements[i].name);
+    }
+    break;
   }
   report_measurement(
       "wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
