@@ -248,19 +248,44 @@ void Node::start_dds() {
   // several hosts, so every interface until the deploy file can name them (dds.interfaces, to
   // come: then options.interfaces = deploy_.interfaces).
   if (options.transport == dds::Transport::kUdp) options.interfaces.clear();
+  if (deploy_.security.enabled) {
+    if (deploy_.security.dir.empty()) {
+      throw ConfigError(deploy_.source +
+                        ": security.dir: missing: DDS Security is on by default and needs the "
+                        "directory deploy/security/make_security fills (e.g. security: {dir: "
+                        "../build/security}); `security: {enabled: false}` turns it off");
+    }
+    options.security = dds::security_files(deploy_.security.dir, component_.name);
+    try {
+      dds::check_security_files(*options.security);
+    } catch (const std::exception& e) {
+      throw ConfigError(deploy_.source + ": security.dir: " + e.what());
+    }
+  } else {
+    dds::log_warn("DDS Security is OFF (%s: security.enabled: false): any participant on domain "
+                  "%u can read every topic and command the robot",
+                  deploy_.source.c_str(), options.domain_id);
+  }
   try {
     participant_ = std::make_unique<dds::Participant>(options);
   } catch (const std::exception& e) {
-    throw ConfigError(deploy_.source + ": dds.qos_profiles: " + e.what());
+    throw ConfigError(deploy_.source +
+                      (options.security ? ": dds / security.dir: " : ": dds.qos_profiles: ") +
+                      e.what());
   }
   status_ = std::make_unique<dds::StatusPublisher>(*participant_, component_.name);
   notify_own();
-  status_reader_ = std::make_unique<dds::Reader<ComponentStatus>>(*participant_);
+  std::vector<std::string> peers;
+  for (const char* name : kComponents) {
+    if (std::string_view(name) != component_.name) peers.emplace_back(name);
+  }
+  status_reader_ = std::make_unique<dds::StatusReaders>(*participant_, peers);
   startup_deadline_ = Clock::now() + kStartupTimeout;
   watching_.store(true);
   watcher_ = std::thread([this] { watch_status(); });
-  dds::log_info("domain %u, %s transport, %s, waiting for peers", options.domain_id,
-                deploy_.transport.c_str(), to_string(deploy_.timing));
+  dds::log_info("domain %u, %s transport, %s, DDS Security %s, waiting for peers",
+                options.domain_id, deploy_.transport.c_str(), to_string(deploy_.timing),
+                options.security ? "on" : "OFF");
 }
 
 dds::Participant& Node::participant() {
@@ -279,9 +304,27 @@ std::chrono::milliseconds Node::startup_left() const {
   return std::max(left, std::chrono::milliseconds(0));
 }
 
+void Node::check_authentication() const {
+  static const std::vector<std::string> components(kComponents.begin(), kComponents.end());
+  const std::vector<std::string> stalled =
+      participant_->unauthenticated_peers(components, kAuthenticationTimeout);
+  if (stalled.empty()) return;
+  std::string list;
+  for (const std::string& name : stalled) list += (list.empty() ? "" : ", ") + name;
+  throw Fault("start-up: DDS Security authentication handshake stalled with " + list +
+              " (discovered, not authenticated within " +
+              std::to_string(kAuthenticationTimeout.count()) + " s)");
+}
+
 void Node::wait_for_peers_impl(const char* topic, std::size_t count,
                                const std::function<bool(std::chrono::milliseconds)>& wait) {
-  if (wait(startup_left())) return;
+  // In slices, so that a stalled authentication handshake is seen within seconds.
+  for (;;) {
+    const auto left = startup_left();
+    if (wait(std::min(left, std::chrono::milliseconds(500)))) return;
+    if (dds::stop_requested() || left.count() == 0) break;
+    check_authentication();
+  }
   if (dds::stop_requested()) throw StopDuringStartup{};
   throw Fault("start-up timeout: " + std::string(topic) + " has not matched " +
               std::to_string(count) + " peer(s) within " +
@@ -399,6 +442,7 @@ void Node::wait_until_ready(const std::vector<std::string>& names) {
     const std::string list = missing();
     if (list.empty()) return;
     if (dds::stop_requested()) throw StopDuringStartup{};
+    check_authentication();
     if (Clock::now() >= startup_deadline_) {
       throw Fault("start-up timeout: not READY on pgpc/status within " +
                   std::to_string(kStartupTimeout.count()) + " s: " + list);
@@ -515,6 +559,7 @@ void Node::write_stats(int exit_code) const {
       << "  \"dropped\": " << (status_ ? status_->dropped() : 0) << ",\n"
       << "  \"deadline_misses\": " << (status_ ? status_->deadline_misses() : 0);
   for (const auto& [key, value] : stats_) out << ",\n  " << json_string(key) << ": " << value;
+  if (status_reader_) out << ",\n  \"status_impostors\": " << status_reader_->impostors();
   if (participant_) {
     // The UDP datagrams the RTPS validator passed on and dropped (by reason, the non-zero ones).
     const dds::RtpsCounts rtps = participant_->rtps_counts();

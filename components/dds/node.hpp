@@ -55,6 +55,7 @@
 #include "dds/reader.hpp"
 #include "dds/shutdown.hpp"
 #include "dds/status_publisher.hpp"
+#include "dds/status_readers.hpp"
 #include "dds/topics.hpp"
 #include "dds/writer.hpp"
 
@@ -67,6 +68,12 @@ enum ExitCode : int { kExitOk = 0, kExitFault = 1, kExitUsage = 2, kExitConfig =
 inline constexpr std::array<const char*, 4> kClockClients = {"trajectory_planner", "gpc_controller",
                                                              "drive_allocator", "recorder"};
 bool is_clock_client(std::string_view name) noexcept;
+/// Every component that joins DDS: the clock clients and the two clock owners. Each has its own
+/// identity and permissions (deploy/security/make_security) and its own status partition; a
+/// process listens to pgpc/status in the partitions of the others (status_readers.hpp).
+inline constexpr std::array<const char*, 6> kComponents = {
+    "trajectory_planner", "gpc_controller", "drive_allocator", "recorder", "plant_simulator",
+    "hardware_bridge"};
 
 /// Start-up: peers matched and every client READY within this, else a fault naming what is
 /// missing.
@@ -74,6 +81,10 @@ inline constexpr std::chrono::seconds kStartupTimeout{30};
 /// Lockstep safety timeout: the plant waits this long for command k; a writer whose KEEP_ALL
 /// history stays full this long gives up.
 inline constexpr std::chrono::seconds kLockstepTimeout{10};
+/// DDS Security: a component of the stack discovered this long ago and still not authenticated
+/// during start-up is a fault naming it (Participant::unauthenticated_peers: Fast DDS 2.9.1
+/// sometimes stalls a handshake for good); the launcher then starts the run again.
+inline constexpr std::chrono::seconds kAuthenticationTimeout{10};
 /// Poll period of the loops' waits (how often they look at stop requests and lost peers).
 inline constexpr std::chrono::milliseconds kPoll{100};
 /// A peer's writer gone for this long, while the clock owner has not said STOPPED: a fault.
@@ -153,9 +164,11 @@ class Node {
 
   // --- Start-up ---------------------------------------------------------------------------
 
-  /// Creates the participant (domain, dds.qos_profiles, dds.transport), the status publisher
+  /// Creates the participant (domain, dds.qos_profiles, dds.transport, DDS Security with this
+  /// component's files in security.dir unless security.enabled is false), the status publisher
   /// (STARTING) and the status watcher. Call once, after the core objects are configured.
-  /// Throws ConfigError naming dds.qos_profiles when Fast DDS rejects the profiles.
+  /// Throws ConfigError naming dds.qos_profiles when Fast DDS rejects the profiles, and
+  /// security.dir (and the file) when a security file is missing or refused.
   void start_dds();
   dds::Participant& participant();
   dds::StatusPublisher& status();
@@ -254,6 +267,9 @@ class Node {
   void take_statuses();
   void notify_own();
   std::chrono::milliseconds startup_left() const;
+  /// Throws Fault if a component of the stack has waited kAuthenticationTimeout for its
+  /// authentication handshake with this one.
+  void check_authentication() const;
 
   Component component_;
   CommandLine command_line_;
@@ -262,7 +278,7 @@ class Node {
 
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::StatusPublisher> status_;
-  std::unique_ptr<dds::Reader<ComponentStatus>> status_reader_;
+  std::unique_ptr<dds::StatusReaders> status_reader_;
   std::chrono::steady_clock::time_point startup_deadline_{};
 
   // Watcher thread and what it saw.

@@ -54,6 +54,8 @@ std::string deploy_json(const pgpc::LoopSetup& setup) {
       << ",\n  \"Ts\": " << json_number(d.Ts) << ",\n  \"timing\": " << json_string(pgpc::to_string(d.timing))
       << ",\n  \"command_timeout\": " << json_number(d.command_timeout)
       << ",\n  \"domain_id\": " << d.domain_id << ",\n  \"transport\": " << json_string(d.transport)
+      << ",\n  \"security\": {\"enabled\": " << (d.security.enabled ? "true" : "false")
+      << ", \"dir\": " << path(d.security.dir) << "}"
       << ",\n  \"qos_profiles\": " << path(d.qos_profiles) << ",\n  \"robot\": " << path(d.robot)
       << ",\n  \"trajectory\": " << path(d.trajectory) << ",\n  \"controller\": " << path(d.controller)
       << ",\n  \"allocator\": " << path(d.allocator)
