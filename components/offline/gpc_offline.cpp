@@ -32,8 +32,9 @@ constexpr const char* kUsage =
     "  --out DIR      results folder: log.csv, summary.json, offline.json (the error between\n"
     "                 the samples, at the plant's sub-steps), timing.json\n"
     "  --quiet        no progress lines\n"
-    "  --compare-laws also solve every sample with both laws (classical (11), square root\n"
-    "                 (13-16)) and write law_comparison.json: |du|/|u|, cond, time per law\n";
+    "  --compare-laws also solve every sample with every law (classical (11), square root\n"
+    "                 (13-16) structured and dense) and write law_comparison.json: |du|/|u|,\n"
+    "                 cond, time per law\n";
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
@@ -76,12 +77,16 @@ void write_law_comparison(const std::string& path, const pgpc::LoopResult::LawCo
       << ",\n  \"max_condition\": " << percentile(c.condition, 1.0)
       << ",\n  \"median_condition\": " << percentile(c.condition, 0.5)
       << ",\n  \"classical_p50_us\": " << percentile(c.classical_us, 0.5)
-      << ",\n  \"square_root_p50_us\": " << percentile(c.square_root_us, 0.5) << "\n}\n";
+      << ",\n  \"square_root_p50_us\": " << percentile(c.square_root_us, 0.5)
+      << ",\n  \"max_dense_relative_difference\": " << percentile(c.dense_difference, 1.0)
+      << ",\n  \"square_root_dense_p50_us\": " << percentile(c.square_root_dense_us, 0.5) << "\n}\n";
   std::printf("  laws: max |u_classical - u_root|/|u_root| = %.3g (median %.3g), max cond(H) = %.3g;\n"
-              "        classical %.1f us, square root %.1f us per solve (p50)\n",
+              "        max |u_root,dense - u_root|/|u_root| = %.3g;\n"
+              "        classical %.1f us, square root %.1f us (dense QR %.1f us) per solve (p50)\n",
               percentile(c.relative_difference, 1.0), percentile(c.relative_difference, 0.5),
-              percentile(c.condition, 1.0), percentile(c.classical_us, 0.5),
-              percentile(c.square_root_us, 0.5));
+              percentile(c.condition, 1.0), percentile(c.dense_difference, 1.0),
+              percentile(c.classical_us, 0.5), percentile(c.square_root_us, 0.5),
+              percentile(c.square_root_dense_us, 0.5));
 }
 
 /// "never" or "in 127 of 571 samples (22.2 %); sign infeasible in 3".

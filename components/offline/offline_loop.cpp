@@ -51,26 +51,42 @@ OfflineLoop::OfflineLoop(const LoopSetup& setup, bool compare_laws)
                         setup.deploy.Ts);
   plant_.configure(*setup.plant_model, setup.plant, setup.deploy.Ts, x0);
   supervision_.configure(model, setup.deploy.supervision, setup.deploy.Ts);
-  if (compare_laws_) law_check_.configure(controller_.settings().law, model.dof(), controller_.input_size());
+  if (compare_laws_) {
+    const LawSettings& law = controller_.settings().law;
+    law_check_.configure(law, model.dof(), controller_.input_size());
+    resize_prediction(law_problem_, law.horizon, model.dof(), controller_.input_size(),
+                      law.velocity_weight > 0.0, true);
+  }
 }
 
 namespace {
 /// Both laws on the controller's problem of this sample; cond of the normal matrix.
+/// The square root is the structured recursion (the controller's `square_root`), its dense
+/// QR form timed beside it; the condensed form p is rebuilt from the controller's model form.
 void compare_laws(PredictiveLaw& law, const PathController& c, const Eigen::VectorXd& w,
-                  const Eigen::VectorXd& wv,
+                  const Eigen::VectorXd& wv, Prediction& p,
                   LoopResult::LawComparison& out) {
   using Clock = std::chrono::steady_clock;
-  const Prediction& p = c.prediction();
+  const Prediction& own = c.prediction();
+  p.A = own.A;
+  p.B = own.B;
+  p.d = own.d;
+  p.X0 = own.X0;
+  condense(p);
   const Eigen::Index cols = p.G.cols();
-  Eigen::VectorXd uc(cols), us(cols);
-  double jc = 0, js = 0;
+  Eigen::VectorXd uc(cols), us(cols), ud(cols);
+  double jc = 0, js = 0, jd = 0;
   const auto t0 = Clock::now();
   law.solve_classical(p, w, wv, c.input_before_step(), uc, jc);
   const auto t1 = Clock::now();
-  law.solve_square_root(p, w, wv, c.input_before_step(), us, js);
+  law.solve_square_root_structured(p, w, wv, c.input_before_step(), us, js);
   const auto t2 = Clock::now();
+  law.solve_square_root_dense(p, w, wv, c.input_before_step(), ud, jd);
+  const auto t3 = Clock::now();
   out.classical_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
   out.square_root_us.push_back(std::chrono::duration<double, std::micro>(t2 - t1).count());
+  out.square_root_dense_us.push_back(std::chrono::duration<double, std::micro>(t3 - t2).count());
+  out.dense_difference.push_back((ud - us).norm() / std::max(us.norm(), 1e-300));
   out.relative_difference.push_back((uc - us).norm() / std::max(us.norm(), 1e-300));
   const LawSettings& s = law.settings();
   Eigen::MatrixXd H = p.G.transpose() * p.G;
@@ -123,7 +139,7 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
     // Supervision, as gpc_controller does it: a lost path is the safe state from then on.
     cs = supervision_.check(static_cast<std::uint64_t>(k), q1, controller_, traj.pose(ki), cs, out);
     if (supervision_.faulted_now()) result.fault = supervision_.describe();
-    if (compare_laws_ && usable(cs)) compare_laws(law_check_, controller_, w, wv, result.laws);
+    if (compare_laws_ && usable(cs)) compare_laws(law_check_, controller_, w, wv, law_problem_, result.laws);
     LogRow row;
     row.k = k;
     row.t = static_cast<double>(k) * setup_.deploy.Ts;

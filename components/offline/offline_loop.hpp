@@ -33,9 +33,11 @@ struct LoopResult {
   /// With compare_laws: per sample, both laws on the controller's own problem.
   struct LawComparison {
     std::vector<double> relative_difference;  ///< |u_classical - u_root| / |u_root|
+    std::vector<double> dense_difference;     ///< |u_root,dense - u_root| / |u_root|
     std::vector<double> condition;            ///< cond(G^T G + lambda I + mu D^T D)
     std::vector<double> classical_us;
-    std::vector<double> square_root_us;
+    std::vector<double> square_root_us;        ///< the structured recursion
+    std::vector<double> square_root_dense_us;  ///< the dense QR of the condensed system
   } laws;
 };
 
@@ -56,6 +58,7 @@ class OfflineLoop {
   LoopSupervision supervision_;
   bool compare_laws_ = false;
   PredictiveLaw law_check_;
+  Prediction law_problem_;  ///< the condensed form of the controller's problem (compare_laws)
 };
 
 }  // namespace pgpc

@@ -13,7 +13,7 @@ gpc:
   velocity_samples: 0.2  # q_v = (0.2 Ts)^2: a velocity error weighs as the pose error it makes in Ts/5
   observer: {enabled: true, gain: 1.0}   # d^ corrected by the whole last innovation per sample
   design: two_step       # two_step: inputs FM, drives by (17) | direct: inputs are drive torques
-  solver: square_root    # square_root (13)-(16) | classical (11)
+  solver: square_root    # square_root (13)-(16), structured | square_root_dense | classical (11)
   horizon: 10            # N
   lambda: 1.0e-12        # weight of u^T u in (9); the root form stacks sqrt(lambda) I
   smoothing: 0.0         # weight of the input increments du^T du

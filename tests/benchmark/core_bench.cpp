@@ -28,14 +28,21 @@ Eigen::VectorXd measured_q1() {
   return s.segment(3, 4);
 }
 
+Solver solver_arg(int64_t arg) {
+  return arg == 0 ? Solver::kClassical : arg == 1 ? Solver::kSquareRoot : Solver::kSquareRootDense;
+}
+
+/// The whole controller step (estimate, linearise, predict, solve). solver: 0 classical (11),
+/// 1 square root structured (the default), 2 square root dense QR; tracking: 0 `criterion:
+/// paper` (observer off, no velocity term), 1 the default tracking criterion (observer on).
 void ControllerStep(benchmark::State& state) {
   ControllerSettings cs;
-  cs.law.solver = state.range(0) == 0 ? Solver::kClassical : Solver::kSquareRoot;
+  cs.law.solver = solver_arg(state.range(0));
   cs.design = state.range(1) == 0 ? Design::kTwoStep : Design::kDirect;
   cs.law.horizon = static_cast<int>(state.range(2));
-  // The default controller file's criterion: tracking, with the disturbance observer.
-  cs.criterion = Criterion::kTracking;
-  cs.observer.enabled = true;
+  const bool tracking = state.range(3) != 0;
+  cs.criterion = tracking ? Criterion::kTracking : Criterion::kPaper;
+  cs.observer.enabled = tracking;
   PathController c;
   c.configure(robot(), cs, 0.01);
   c.reset(Eigen::Vector3d::Zero());
@@ -46,15 +53,16 @@ void ControllerStep(benchmark::State& state) {
     c.step(q1, dq1, w, w, out);
     benchmark::DoNotOptimize(out.u.data());
   }
-  state.SetLabel(std::string(to_string(cs.law.solver)) + (cs.design == Design::kTwoStep ? " two_step" : " direct"));
+  state.SetLabel(std::string(to_string(cs.law.solver)) +
+                 (cs.design == Design::kTwoStep ? " two_step " : " direct ") +
+                 to_string(cs.criterion));
 }
 BENCHMARK(ControllerStep)
-    ->ArgNames({"root", "direct", "N"})
-    ->ArgsProduct({{0, 1}, {0, 1}, {10}})
-    ->Args({1, 0, 5})
-    ->Args({1, 0, 20})
-    ->Args({1, 0, 40})
-    ->Args({0, 0, 40})
+    ->ArgNames({"solver", "direct", "N", "tracking"})
+    ->ArgsProduct({{0, 1, 2}, {0}, {10}, {0, 1}})
+    ->ArgsProduct({{0, 1, 2}, {1}, {10}, {1}})
+    ->ArgsProduct({{1}, {0}, {5, 20, 40}, {0, 1}})
+    ->ArgsProduct({{0, 2}, {0}, {40}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
 
 /// A moving platform just off home and an input of the design, as the controller sees them.
@@ -67,6 +75,46 @@ Eigen::VectorXd operating_input(Design design) {
   return design == Design::kTwoStep ? Eigen::VectorXd(Eigen::Vector3d(0.2, -0.1, 0.01))
                                     : Eigen::VectorXd(Eigen::Vector4d(0.01, -0.02, 0.015, -0.01));
 }
+
+/// The law alone on the controller's problem at the operating point (two-step or direct, the
+/// paper criterion or the tracking one's velocity rows, lambda 1e-12): solver 0 classical (11),
+/// 1 square root structured, 2 square root dense QR (the references of issue 14).
+void LawSolve(benchmark::State& state) {
+  const Solver solver = solver_arg(state.range(0));
+  const int N = static_cast<int>(state.range(1));
+  const bool tracking = state.range(2) != 0;
+  const Design design = state.range(3) == 0 ? Design::kTwoStep : Design::kDirect;
+  Linearizer lin;
+  lin.configure(robot(), design, 0.01);
+  const Eigen::VectorXd X0 = operating_state(), u0 = operating_input(design);
+  DiscreteModel dm;
+  lin.linearize(X0, u0, dm);
+  const int n = robot().dof(), nu = lin.input_size();
+  Prediction p;
+  resize_prediction(p, N, n, nu, tracking, true);
+  predict(dm, X0, N, n, p);
+  Eigen::VectorXd w = p.f, wv = tracking ? p.fv : Eigen::VectorXd();
+  for (int j = 0; j < N; ++j) w.segment(j * n, n).array() += 1e-3 * (j + 1);
+  LawSettings s;
+  s.solver = solver;
+  s.horizon = N;
+  s.velocity_weight = tracking ? 4e-6 : 0.0;
+  PredictiveLaw law;
+  law.configure(s, n, nu);
+  Eigen::VectorXd u(N * nu);
+  double sqrt_J = 0.0;
+  for (auto _ : state) {
+    law.solve(p, w, wv, u0, u, sqrt_J);
+    benchmark::DoNotOptimize(u.data());
+  }
+  state.SetLabel(std::string(to_string(solver)) + (tracking ? " tracking" : " paper") +
+                 (design == Design::kTwoStep ? " two_step" : " direct"));
+}
+BENCHMARK(LawSolve)
+    ->ArgNames({"solver", "N", "tracking", "direct"})
+    ->ArgsProduct({{0, 1, 2}, {5, 10, 20, 40}, {0, 1}, {0}})
+    ->ArgsProduct({{0, 1, 2}, {10}, {1}, {1}})
+    ->Unit(benchmark::kMicrosecond);
 
 /// One evaluation of (2): F(X, u) with every term of the reduced ODE.
 void ReducedDynamics(benchmark::State& state) {

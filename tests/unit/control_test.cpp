@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "central_difference.hpp"
+#include "control/controller_config.hpp"
 #include "control/path_controller.hpp"
 #include "malloc_counter.hpp"
 #include "test_robots.hpp"
@@ -235,7 +237,9 @@ struct EquivalenceCase {
 
 class LawEquivalenceTest : public ::testing::TestWithParam<EquivalenceCase> {};
 
-TEST_P(LawEquivalenceTest, SquareRootLawMatchesClassicalLaw) {
+// The three forms of one criterion on one problem: the structured square-root recursion (the
+// default law), the dense QR of (14)-(16) and the normal equations (11).
+TEST_P(LawEquivalenceTest, SquareRootLawsMatchClassicalLaw) {
   const auto c = GetParam();
   const RobotModel model = load_shipped_robot("planar_4rrr");
   LawProblem lp = make_problem(model, c.design, c.N);
@@ -246,10 +250,12 @@ TEST_P(LawEquivalenceTest, SquareRootLawMatchesClassicalLaw) {
   s.velocity_weight = c.velocity_weight;
   PredictiveLaw law;
   law.configure(s, lp.n, lp.nu);
-  Eigen::VectorXd u_c(c.N * lp.nu), u_s(c.N * lp.nu);
-  double j_c = 0, j_s = 0;
+  Eigen::VectorXd u_c(c.N * lp.nu), u_d(c.N * lp.nu), u_s(c.N * lp.nu);
+  double j_c = 0, j_d = 0, j_s = 0;
   ASSERT_EQ(law.solve_classical(lp.p, lp.w, lp.wv, lp.u_prev, u_c, j_c), LawStatus::kOk);
-  ASSERT_EQ(law.solve_square_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s), LawStatus::kOk);
+  ASSERT_EQ(law.solve_square_root_dense(lp.p, lp.w, lp.wv, lp.u_prev, u_d, j_d), LawStatus::kOk);
+  ASSERT_EQ(law.solve_square_root_structured(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s),
+            LawStatus::kOk);
 
   // Tolerance from the conditioning: the normal equations of (11) solve a system of condition
   // cond(H) = cond(A)^2, where A is the stacked matrix of (14) (columns scaled as the solve sees them).
@@ -263,13 +269,25 @@ TEST_P(LawEquivalenceTest, SquareRootLawMatchesClassicalLaw) {
   }
   const double cond = condition_number(H);
   const double eps = std::numeric_limits<double>::epsilon();
-  const double rel = (u_c - u_s).norm() / u_s.norm();
-  EXPECT_LT(rel, 10.0 * cond * eps) << "cond(H) = " << cond;
-  // |c_z| of (16) is sqrt(J) evaluated directly.
-  EXPECT_NEAR(j_s, law.criterion_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s), 1e-9 * (1.0 + j_s));
-  EXPECT_NEAR(j_c, j_s, 1e-6 * (1.0 + j_s) + 10.0 * cond * eps * j_s);
+  const double rel_c = (u_c - u_d).norm() / u_d.norm();
+  const double rel_s = (u_s - u_d).norm() / u_d.norm();
+  EXPECT_LT(rel_c, 10.0 * cond * eps) << "classical, cond(H) = " << cond;
+  // The two square-root forms are orthogonal reductions of the same least-squares problem (the
+  // condensed one and the one that keeps the states): they agree to the conditioning of A,
+  // cond(A) = sqrt(cond(H)), not of H.
+  EXPECT_LT(rel_s, 100.0 * std::sqrt(cond) * eps) << "structured, cond(H) = " << cond;
+  // |c_z| of (16) is sqrt(J) evaluated directly, in both square-root forms; both are the minimum.
+  const double direct_s = law.criterion_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s);
+  EXPECT_NEAR(j_d, law.criterion_root(lp.p, lp.w, lp.wv, lp.u_prev, u_d), 1e-9 * (1.0 + j_d));
+  EXPECT_NEAR(j_s, direct_s, 1e-9 * j_s) << "structured |c_z| against sqrt(J(u))";
+  EXPECT_NEAR(j_s, j_d, 1e-9 * j_d) << "structured against dense |c_z|";
+  EXPECT_NEAR(j_c, j_d, 1e-6 * (1.0 + j_d) + 10.0 * cond * eps * j_d);
   RecordProperty("cond_H", std::to_string(cond));
-  RecordProperty("relative_difference", std::to_string(rel));
+  RecordProperty("relative_difference_classical", std::to_string(rel_c));
+  RecordProperty("relative_difference_structured", std::to_string(rel_s));
+  std::printf("N %d nu %d lambda %g mu %g qv %g: cond %.3g classical %.3g structured %.3g "
+              "|cz| %.6g rel %.3g\n", c.N, lp.nu, c.lambda, c.smoothing, c.velocity_weight, cond,
+              rel_c, rel_s, j_s, std::abs(j_s - direct_s) / j_s);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -281,16 +299,32 @@ INSTANTIATE_TEST_SUITE_P(
                       EquivalenceCase{Design::kTwoStep, 10, 5e-8, 0.0},
                       EquivalenceCase{Design::kTwoStep, 10, 5e-8, 1e-6},
                       EquivalenceCase{Design::kTwoStep, 20, 1e-8, 0.0},
+                      EquivalenceCase{Design::kTwoStep, 20, 1e-12, 0.0},
+                      EquivalenceCase{Design::kTwoStep, 40, 1e-12, 0.0},
+                      EquivalenceCase{Design::kTwoStep, 40, 5e-8, 1e-6},
+                      EquivalenceCase{Design::kDirect, 1, 1e-10, 0.0},
                       EquivalenceCase{Design::kDirect, 5, 1e-10, 0.0},
                       EquivalenceCase{Design::kDirect, 10, 1e-10, 0.0},
                       EquivalenceCase{Design::kDirect, 10, 5e-8, 1e-6},
                       EquivalenceCase{Design::kDirect, 10, 1e-6, 0.0},
+                      EquivalenceCase{Design::kDirect, 20, 1e-10, 0.0},
+                      EquivalenceCase{Design::kDirect, 40, 1e-10, 1e-9},
+                      // Smoothing alone regularises the redundant direct design.
+                      EquivalenceCase{Design::kDirect, 10, 0.0, 1e-8},
                       // The tracking criterion: q_v = (0.2 Ts)^2, its default, and larger.
+                      EquivalenceCase{Design::kTwoStep, 1, 1e-12, 0.0, 4e-6},
+                      EquivalenceCase{Design::kTwoStep, 5, 1e-12, 0.0, 4e-6},
                       EquivalenceCase{Design::kTwoStep, 10, 1e-12, 0.0, 4e-6},
                       EquivalenceCase{Design::kTwoStep, 10, 1e-12, 1e-9, 4e-6},
                       EquivalenceCase{Design::kTwoStep, 20, 1e-10, 0.0, 1e-4},
+                      EquivalenceCase{Design::kTwoStep, 40, 1e-12, 0.0, 4e-6},
+                      EquivalenceCase{Design::kTwoStep, 40, 1e-12, 1e-9, 4e-6},
+                      EquivalenceCase{Design::kDirect, 1, 1e-12, 0.0, 4e-6},
+                      EquivalenceCase{Design::kDirect, 5, 1e-12, 0.0, 4e-6},
                       EquivalenceCase{Design::kDirect, 10, 1e-12, 0.0, 4e-6},
-                      EquivalenceCase{Design::kDirect, 10, 5e-8, 1e-6, 4e-6}));
+                      EquivalenceCase{Design::kDirect, 10, 5e-8, 1e-6, 4e-6},
+                      EquivalenceCase{Design::kDirect, 20, 1e-12, 1e-9, 4e-6},
+                      EquivalenceCase{Design::kDirect, 40, 1e-12, 0.0, 4e-6}));
 
 TEST(PredictiveLaw, LambdaToZeroConvergesToTheExactInverseInTheTwoStepDesign) {
   const RobotModel model = load_shipped_robot("planar_4rrr");
@@ -309,7 +343,9 @@ TEST(PredictiveLaw, LambdaToZeroConvergesToTheExactInverseInTheTwoStepDesign) {
     law.configure(s, lp.n, lp.nu);
     Eigen::VectorXd u(N * lp.nu);
     double j = 0;
-    ASSERT_EQ(law.solve_square_root(lp.p, lp.w, lp.wv, lp.u_prev, u, j), LawStatus::kOk);
+    ASSERT_EQ(law.solve_square_root_structured(lp.p, lp.w, lp.wv, lp.u_prev, u, j), LawStatus::kOk);
+    EXPECT_LE((u - exact).norm(), ratio * exact.norm() * (1.0 + 1e-6)) << "lambda " << s.lambda;
+    ASSERT_EQ(law.solve_square_root_dense(lp.p, lp.w, lp.wv, lp.u_prev, u, j), LawStatus::kOk);
     EXPECT_LE((u - exact).norm(), ratio * exact.norm() * (1.0 + 1e-6)) << "lambda " << s.lambda;
   }
   RecordProperty("sigma_min_G", std::to_string(std::sqrt(smin2)));
@@ -324,13 +360,19 @@ TEST(PredictiveLaw, ZeroLambdaInTheRedundantDirectDesignGivesTheMinimumNormSolut
   s.lambda = 0.0;
   PredictiveLaw law;
   law.configure(s, lp.n, lp.nu);
-  Eigen::VectorXd u_c(N * lp.nu), u_s(N * lp.nu);
-  double j_c = 0, j_s = 0;
+  Eigen::VectorXd u_c(N * lp.nu), u_s(N * lp.nu), u_d(N * lp.nu);
+  double j_c = 0, j_s = 0, j_d = 0;
   EXPECT_EQ(law.solve_classical(lp.p, lp.w, lp.wv, lp.u_prev, u_c, j_c), LawStatus::kPseudoInverse);
-  EXPECT_EQ(law.solve_square_root(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s), LawStatus::kPseudoInverse);
+  EXPECT_EQ(law.solve_square_root_dense(lp.p, lp.w, lp.wv, lp.u_prev, u_d, j_d),
+            LawStatus::kPseudoInverse);
+  // The structured recursion detects the singular R_uu and falls back to the dense COD.
+  EXPECT_EQ(law.solve_square_root_structured(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s),
+            LawStatus::kPseudoInverse);
   const Eigen::VectorXd expected =
       lp.p.G.completeOrthogonalDecomposition().solve(lp.w - lp.p.f);
   EXPECT_LT((u_c - expected).norm(), 1e-6 * expected.norm());
+  EXPECT_LT((u_d - expected).norm(), 1e-6 * expected.norm());
+  EXPECT_EQ(u_s, u_d);
   EXPECT_LT(j_c, 1e-9);  // the redundant inputs track exactly
 }
 
@@ -338,27 +380,34 @@ TEST(PredictiveLaw, ZeroLambdaInTheRedundantDirectDesignGivesTheMinimumNormSolut
 
 TEST(PathController, StepAllocatesNothing) {
   if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
+  const RobotModel model = load_shipped_robot("planar_4rrr");
+  // Every solver, both designs; the paper criterion with smoothing (the structured law carries
+  // u_{j-1} in its state) and the tracking criterion with the observer (velocity rows).
   for (const Design design : {Design::kTwoStep, Design::kDirect}) {
-    for (const Solver solver : {Solver::kClassical, Solver::kSquareRoot}) {
-      const RobotModel model = load_shipped_robot("planar_4rrr");
-      ControllerSettings cs;
-      cs.design = design;
-      cs.law.solver = solver;
-      cs.law.smoothing = 1e-6;
-      PathController controller;
-      controller.configure(model, cs, kTs);
-      const Eigen::VectorXd x0 = test_pose(model, 0.0, 0.0, 0.0);
-      controller.reset(x0);
-      Eigen::VectorXd s(model.coordinate_count());
-      ASSERT_TRUE(model.physical_coordinates(test_pose(model, 1e-4, 0.0, 0.0), s));
-      const Eigen::VectorXd q1 = s.segment(3, 4), dq1 = Eigen::VectorXd::Zero(4);
-      Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
-      ControllerOutput out;
-      ASSERT_TRUE(usable(controller.step(q1, dq1, w, w, out)));  // warm-up
-      test::MallocCounter counter;
-      for (int i = 0; i < 5; ++i) controller.step(q1, dq1, w, w, out);
-      EXPECT_EQ(counter.count(), 0u) << to_string(out.status);
-      EXPECT_TRUE(usable(out.status));
+    for (const Solver solver : {Solver::kClassical, Solver::kSquareRoot, Solver::kSquareRootDense}) {
+      for (const Criterion criterion : {Criterion::kPaper, Criterion::kTracking}) {
+        ControllerSettings cs;
+        cs.design = design;
+        cs.law.solver = solver;
+        cs.criterion = criterion;
+        cs.law.smoothing = criterion == Criterion::kPaper ? 1e-6 : 0.0;
+        cs.observer.enabled = criterion == Criterion::kTracking;
+        SCOPED_TRACE(std::string(to_string(design)) + " " + to_string(solver) + " " +
+                     to_string(criterion));
+        PathController controller;
+        controller.configure(model, cs, kTs);
+        controller.reset(test_pose(model, 0.0, 0.0, 0.0));
+        Eigen::VectorXd s(model.coordinate_count());
+        ASSERT_TRUE(model.physical_coordinates(test_pose(model, 1e-4, 0.0, 0.0), s));
+        const Eigen::VectorXd q1 = s.segment(3, 4), dq1 = Eigen::VectorXd::Zero(4);
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
+        ControllerOutput out;
+        ASSERT_TRUE(usable(controller.step(q1, dq1, w, w, out))) << to_string(out.status);  // warm-up
+        test::MallocCounter counter;
+        for (int i = 0; i < 5; ++i) controller.step(q1, dq1, w, w, out);
+        EXPECT_EQ(counter.count(), 0u) << to_string(out.status);
+        EXPECT_TRUE(usable(out.status));
+      }
     }
   }
 }

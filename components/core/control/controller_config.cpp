@@ -9,7 +9,12 @@ const char* to_string(Criterion criterion) {
   return criterion == Criterion::kTracking ? "tracking" : "paper";
 }
 const char* to_string(Solver solver) {
-  return solver == Solver::kClassical ? "classical" : "square_root";
+  switch (solver) {
+    case Solver::kClassical: return "classical";
+    case Solver::kSquareRootDense: return "square_root_dense";
+    case Solver::kSquareRoot: break;
+  }
+  return "square_root";
 }
 
 ControllerConfig load_controller_config(const std::string& file, const RobotModel& model) {
@@ -23,9 +28,13 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
   c.gpc.design = g.choice("design", {"two_step", "direct"}, "two_step") == "two_step"
                      ? Design::kTwoStep
                      : Design::kDirect;
-  c.gpc.law.solver = g.choice("solver", {"square_root", "classical"}, "square_root") == "classical"
-                         ? Solver::kClassical
-                         : Solver::kSquareRoot;
+  // square_root: the structured recursion over the stages; square_root_dense: the dense QR of
+  // the condensed system; classical: (11). All three minimise the same J (predictive_law.hpp).
+  const std::string solver =
+      g.choice("solver", {"square_root", "square_root_dense", "classical"}, "square_root");
+  c.gpc.law.solver = solver == "classical"           ? Solver::kClassical
+                     : solver == "square_root_dense" ? Solver::kSquareRootDense
+                                                     : Solver::kSquareRoot;
   c.gpc.law.horizon = g.integer("horizon", 10);
   if (c.gpc.law.horizon < 1 || c.gpc.law.horizon > 64) g.fail("horizon", "must be in [1, 64]");
   c.gpc.law.lambda = g.non_negative("lambda", 1e-12);

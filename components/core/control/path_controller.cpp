@@ -37,7 +37,13 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   linearizer_.configure(model, settings.design, Ts, settings.fd_step);
   const int n = model.dof(), nu = linearizer_.input_size();
   law_.configure(settings_.law, n, nu);
-  resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0);
+  // The structured square-root law reads only the model form; the condensed G (O(N^2) to fill)
+  // is formed for the dense laws, and for the structured law's rank-deficient fallback, which
+  // only lambda = mu = 0 can reach.
+  const bool condensed = settings_.law.solver != Solver::kSquareRoot ||
+                         (settings_.law.lambda == 0.0 && settings_.law.smoothing == 0.0);
+  resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0,
+                    condensed);
   observer_.configure(n, settings.observer);
   B_F_.setZero(2 * n, n);
   pinv_RtT_.setZero(nu, n);
@@ -63,7 +69,7 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   out.disturbance.setZero(n);
   const bool velocities = settings_.law.velocity_weight > 0.0;
   if (q1.size() != model_->arm_count() || dq1.size() != model_->arm_count() ||
-      w.size() != prediction_.f.size() || !q1.allFinite() || !dq1.allFinite() || !w.allFinite() ||
+      w.size() != settings_.law.horizon * n || !q1.allFinite() || !dq1.allFinite() || !w.allFinite() ||
       (velocities && (wv.size() != w.size() || !wv.allFinite()))) {
     observer_.forget();
     return out.status = ControllerStatus::kBadInput;

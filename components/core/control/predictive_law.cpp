@@ -1,27 +1,85 @@
 #include "control/predictive_law.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace pgpc {
 
-void resize_prediction(Prediction& p, int horizon, int outputs, int inputs, bool velocities) {
-  p.f.setZero(horizon * outputs);
-  p.G.setZero(horizon * outputs, horizon * inputs);
-  p.fv.setZero(velocities ? horizon * outputs : 0);
-  p.Gv.setZero(velocities ? horizon * outputs : 0, velocities ? horizon * inputs : 0);
+namespace {
+
+/// One Householder reflection of the column-major a (leading dimension ld): rows [p, m) of
+/// column k are reflected onto a(p, k) (a(p+1.., k) = 0), and the same reflection is applied to
+/// columns (k, cols). Nothing to do when a(p+1.., k) is already zero.
+inline void reflect_column(double* a, Eigen::Index ld, int k, int p, int m, int cols) noexcept {
+  double* x = a + k * ld;
+  double sigma = 0.0;
+  for (int i = p + 1; i < m; ++i) sigma += x[i] * x[i];
+  if (sigma == 0.0) return;
+  const double x0 = x[p];
+  const double norm = std::sqrt(x0 * x0 + sigma);
+  const double alpha = x0 > 0.0 ? -norm : norm;
+  const double v0 = x0 - alpha;  // |v0| = |x0| + norm: no cancellation
+  const double tau = 2.0 / (v0 * v0 + sigma);
+  for (int c = k + 1; c < cols; ++c) {
+    double* y = a + c * ld;
+    double t = v0 * y[p];
+    for (int i = p + 1; i < m; ++i) t += x[i] * y[i];
+    t *= tau;
+    y[p] -= t * v0;
+    for (int i = p + 1; i < m; ++i) y[i] -= t * x[i];
+  }
+  x[p] = alpha;
+  for (int i = p + 1; i < m; ++i) x[i] = 0.0;
+}
+
+/// Solves the upper-triangular R u = -r (n_u x n_u, column-major, leading dimension ld) in place.
+inline void back_substitute_negated(const double* R, Eigen::Index ld, int nu, double* u) noexcept {
+  for (int i = nu - 1; i >= 0; --i) {
+    double t = -u[i];
+    for (int c = i + 1; c < nu; ++c) t -= R[i + c * ld] * u[c];
+    u[i] = t / R[i + i * ld];
+  }
+}
+
+}  // namespace
+
+void resize_prediction(Prediction& p, int horizon, int outputs, int inputs, bool velocities,
+                       bool condensed) {
+  p.horizon = horizon;
+  p.outputs = outputs;
+  p.A.setZero(2 * outputs, 2 * outputs);
+  p.B.setZero(2 * outputs, inputs);
+  p.d.setZero(2 * outputs);
+  p.X0.setZero(2 * outputs);
+  const int rows = condensed ? horizon * outputs : 0, cols = condensed ? horizon * inputs : 0;
+  p.f.setZero(rows);
+  p.G.setZero(rows, cols);
+  p.fv.setZero(velocities ? rows : 0);
+  p.Gv.setZero(velocities ? rows : 0, velocities ? cols : 0);
 }
 
 void predict(const DiscreteModel& m, const Eigen::Ref<const Eigen::VectorXd>& X, int horizon,
              int outputs, Prediction& out) noexcept {
-  const int n = outputs;
-  const int nu = static_cast<int>(m.B.cols());
+  out.horizon = horizon;
+  out.outputs = outputs;
+  out.A = m.A;
+  out.B = m.B;
+  out.d = m.d;
+  out.X0 = X;
+  if (out.condensed()) condense(out);
+}
+
+void condense(Prediction& out) noexcept {
+  const int n = out.outputs, horizon = out.horizon;
+  const int nu = static_cast<int>(out.B.cols());
   // Walk the free response X_j = A X_{j-1} + d and the Markov blocks A^p B together.
-  StateVector Xj = X, next(X.size());
-  StateInputMatrix ApB = m.B, next_B(m.B.rows(), m.B.cols());
+  StateVector Xj = out.X0, next(out.X0.size());
+  StateInputMatrix ApB = out.B, next_B(out.B.rows(), out.B.cols());
   for (int j = 0; j < horizon; ++j) {
-    next.noalias() = m.A * Xj;
-    Xj = next + m.d;
+    next.noalias() = out.A * Xj;
+    Xj = next + out.d;
     out.f.segment(j * n, n) = Xj.head(n);
     const bool velocities = out.fv.size() > 0;
     if (velocities) out.fv.segment(j * n, n) = Xj.segment(n, n);
@@ -30,7 +88,7 @@ void predict(const DiscreteModel& m, const Eigen::Ref<const Eigen::VectorXd>& X,
       out.G.block((i + j) * n, i * nu, n, nu) = ApB.topRows(n);
       if (velocities) out.Gv.block((i + j) * n, i * nu, n, nu) = ApB.middleRows(n, n);
     }
-    next_B.noalias() = m.A * ApB;
+    next_B.noalias() = out.A * ApB;
     ApB = next_B;
   }
 }
@@ -58,20 +116,39 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
   row_tmp_.setZero(nu_all_ + 1);
   residual_.setZero(std::max(ny_, nu_all_));
   cod_ = Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd>(nu_all_, nu_all_);
+  // Structured: z = [X; u_{j-1} (smoothing only); 1]; the stage matrix's rows are S_{j+1} M
+  // (n_w), lambda (n_u), smoothing (n_u) and the outputs (n, 2n with velocities), at least
+  // n_u + n_w so that S_j is square.
+  nx_ = 2 * outputs;
+  np_ = s_.smoothing > 0.0 ? inputs : 0;
+  nw_ = nx_ + np_ + 1;
+  stage_rows_ = nw_ + (s_.lambda > 0.0 ? inputs : 0) + np_ +
+                (s_.velocity_weight > 0.0 ? 2 : 1) * outputs;
+  stage_rows_ = std::max(stage_rows_, inputs + nw_);
+  stage_.setZero(stage_rows_, inputs + nw_);
+  cost_to_go_.setZero(nw_, nw_);
+  gains_.setZero(inputs, settings.horizon * (inputs + nw_));
+  z_.setZero(nw_);
+  x_next_.setZero(nx_);
 }
 
 LawStatus PredictiveLaw::solve(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
                                const Eigen::Ref<const Eigen::VectorXd>& wv,
                                const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
-  return s_.solver == Solver::kClassical ? solve_classical(p, w, wv, u_prev, u_all, sqrt_J)
-                                         : solve_square_root(p, w, wv, u_prev, u_all, sqrt_J);
+  switch (s_.solver) {
+    case Solver::kClassical: return solve_classical(p, w, wv, u_prev, u_all, sqrt_J);
+    case Solver::kSquareRootDense: return solve_square_root_dense(p, w, wv, u_prev, u_all, sqrt_J);
+    case Solver::kSquareRoot: break;
+  }
+  return solve_square_root_structured(p, w, wv, u_prev, u_all, sqrt_J);
 }
 
 double PredictiveLaw::criterion_root(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
                                      const Eigen::Ref<const Eigen::VectorXd>& wv,
                                      const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                      const Eigen::Ref<const Eigen::VectorXd>& u_all) noexcept {
+  if (!p.condensed()) return std::numeric_limits<double>::quiet_NaN();
   auto e = residual_.head(ny_);
   e.noalias() = p.G * u_all;
   e += p.f - w;
@@ -95,6 +172,11 @@ LawStatus PredictiveLaw::solve_classical(const Prediction& p, const Eigen::Ref<c
                                          const Eigen::Ref<const Eigen::VectorXd>& wv,
                                          const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                          Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
+  if (!p.condensed()) {
+    u_all.setZero();
+    sqrt_J = std::numeric_limits<double>::quiet_NaN();
+    return LawStatus::kFailed;
+  }
   // (11) with smoothing: (G^T G + lambda I + mu D^T D) u = G^T (w - f) + mu D^T d0.
   H_.noalias() = p.G.transpose() * p.G;
   H_.diagonal().array() += s_.lambda;
@@ -157,12 +239,17 @@ LawStatus PredictiveLaw::pseudo_inverse_solve(Eigen::Ref<Eigen::VectorXd> u_all)
   return LawStatus::kPseudoInverse;
 }
 
-LawStatus PredictiveLaw::solve_square_root(const Prediction& p,
-                                           const Eigen::Ref<const Eigen::VectorXd>& w,
-                                           const Eigen::Ref<const Eigen::VectorXd>& wv,
-                                           const Eigen::Ref<const Eigen::VectorXd>& u_prev,
-                                           Eigen::Ref<Eigen::VectorXd> u_all,
-                                           double& sqrt_J) noexcept {
+LawStatus PredictiveLaw::solve_square_root_dense(const Prediction& p,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& w,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& wv,
+                                                 const Eigen::Ref<const Eigen::VectorXd>& u_prev,
+                                                 Eigen::Ref<Eigen::VectorXd> u_all,
+                                                 double& sqrt_J) noexcept {
+  if (!p.condensed()) {
+    u_all.setZero();
+    sqrt_J = std::numeric_limits<double>::quiet_NaN();
+    return LawStatus::kFailed;
+  }
   // (14)-(15): stack A = [G; sqrt(q_v) G_v; sqrt(lambda) I; sqrt(mu) D],
   // b = [w - f; sqrt(q_v) (w' - f_v); 0; sqrt(mu) d0].
   const int cols = nu_all_;
@@ -237,6 +324,159 @@ LawStatus PredictiveLaw::solve_square_root(const Prediction& p,
   u_all = stacked_.col(cols).head(cols);
   stacked_.topLeftCorner(cols, cols).triangularView<Eigen::Upper>().solveInPlace(u_all);
   sqrt_J = stacked_.col(cols).segment(cols, rows - cols).norm();
+  return LawStatus::kOk;
+}
+
+LawStatus PredictiveLaw::solve_square_root_structured(
+    const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+    const Eigen::Ref<const Eigen::VectorXd>& wv, const Eigen::Ref<const Eigen::VectorXd>& u_prev,
+    Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
+  const int N = s_.horizon, n = nx_ / 2, nx = nx_, nu = nu_, np = np_, nw = nw_, nc = nu + nw;
+  const bool velocities = s_.velocity_weight > 0.0;
+  const double root_lambda = std::sqrt(s_.lambda), root_mu = std::sqrt(s_.smoothing),
+               root_qv = std::sqrt(s_.velocity_weight);
+  const int lambda_rows = s_.lambda > 0.0 ? nu : 0;
+  const int input_rows = nw + lambda_rows + np;  // rows of the stage matrix that hold u_j
+  const int rows = stage_rows_;
+  const auto fail = [&]() {
+    u_all.setZero();
+    sqrt_J = std::numeric_limits<double>::quiet_NaN();
+    return LawStatus::kFailed;
+  };
+  if (!p.A.allFinite() || !p.B.allFinite() || !p.d.allFinite() || !p.X0.allFinite() ||
+      !w.allFinite() || (velocities && !wv.allFinite()) || (np > 0 && !u_prev.allFinite())) {
+    return fail();
+  }
+  const Eigen::Index ld = stage_.rows(), ls = cost_to_go_.rows(), la = p.A.rows(),
+                     lb = p.B.rows(), lg = gains_.rows();
+  double* W = stage_.data();
+  double* S = cost_to_go_.data();
+  const double* A = p.A.data();
+  const double* B = p.B.data();
+  const double* d = p.d.data();
+  const int one = nw - 1;  // the index of the 1 in z
+
+  // S_N: the output rows at X_N, already upper triangular (C = [I 0], C' = [0 I]).
+  cost_to_go_.setZero();
+  for (int i = 0; i < n; ++i) {
+    S[i + i * ls] = 1.0;
+    S[i + one * ls] = -w((N - 1) * n + i);
+    if (velocities) {
+      S[n + i + (n + i) * ls] = root_qv;
+      S[n + i + one * ls] = -root_qv * wv((N - 1) * n + i);
+    }
+  }
+  double max_diag = 0.0, min_diag = std::numeric_limits<double>::infinity();
+  for (int j = N - 1; j >= 0; --j) {
+    stage_.setZero();
+    // Rows 0..n_w-1: S_{j+1} times z_{j+1} = [A X_j + B u_j + d; u_j; 1] in (u_j, z_j); S is
+    // upper triangular, so row r of S meets rows c >= r of A, B, d only.
+    for (int i = 0; i < nu; ++i) {
+      double* col = W + i * ld;
+      for (int c = 0; c < nx; ++c) {
+        const double b = B[c + i * lb];
+        for (int r = 0; r <= c; ++r) col[r] += S[r + c * ls] * b;
+      }
+      if (np > 0) {
+        for (int r = 0; r <= nx + i; ++r) col[r] += S[r + (nx + i) * ls];
+      }
+    }
+    double* one_col = W + (nu + one) * ld;
+    if (j > 0) {
+      for (int k = 0; k < nx; ++k) {
+        double* col = W + (nu + k) * ld;
+        for (int c = 0; c < nx; ++c) {
+          const double a = A[c + k * la];
+          for (int r = 0; r <= c; ++r) col[r] += S[r + c * ls] * a;
+        }
+      }
+      for (int c = 0; c < nx; ++c) {
+        for (int r = 0; r <= c; ++r) one_col[r] += S[r + c * ls] * d[c];
+      }
+      for (int r = 0; r < nw; ++r) one_col[r] += S[r + one * ls];
+    } else {
+      // z_0 = [X(k); u(k-1); 1] is known: one column b = [S_1 [A X(k) + d; 0; 1]; 0;
+      // -sqrt(mu) u(k-1)] in place of the n_w columns of z (written to column n_u).
+      one_col = W + nu * ld;
+      x_next_.noalias() = p.A * p.X0;
+      x_next_ += p.d;
+      for (int c = 0; c < nx; ++c) {
+        for (int r = 0; r <= c; ++r) one_col[r] += S[r + c * ls] * x_next_(c);
+      }
+      for (int r = 0; r < nw; ++r) one_col[r] += S[r + one * ls];
+    }
+    // lambda |u_j|^2 and mu |u_j - u_{j-1}|^2.
+    for (int i = 0; i < lambda_rows; ++i) W[nw + i + i * ld] = root_lambda;
+    for (int i = 0; i < np; ++i) {
+      const int r = nw + lambda_rows + i;
+      W[r + i * ld] = root_mu;
+      if (j > 0) {
+        W[r + (nu + nx + i) * ld] = -root_mu;
+      } else {
+        one_col[r] = -root_mu * u_prev(i);
+      }
+    }
+    // The outputs at X_j (j >= 1; X_0 is the measurement): [C 0 -w_j; sqrt(q_v) C' 0 ...].
+    if (j > 0) {
+      const int r0 = input_rows;
+      for (int i = 0; i < n; ++i) {
+        W[r0 + i + (nu + i) * ld] = 1.0;
+        W[r0 + i + (nu + one) * ld] = -w((j - 1) * n + i);
+        if (velocities) {
+          W[r0 + n + i + (nu + n + i) * ld] = root_qv;
+          W[r0 + n + i + (nu + one) * ld] = -root_qv * wv((j - 1) * n + i);
+        }
+      }
+    }
+    // Eliminate u_j (only the rows that hold it), then triangularise the rest into S_j.
+    const int cols = j > 0 ? nc : nu + 1;
+    for (int k = 0; k < nu; ++k) reflect_column(W, ld, k, k, input_rows, cols);
+    for (int k = 0; k < nu; ++k) {
+      const double r = std::abs(W[k + k * ld]);
+      max_diag = std::max(max_diag, r);
+      min_diag = std::min(min_diag, r);
+    }
+    double* gain = gains_.data() + j * nc * lg;
+    for (int c = 0; c < cols; ++c) {
+      for (int i = 0; i < nu; ++i) gain[i + c * lg] = W[i + c * ld];
+    }
+    if (j > 0) {
+      for (int k = nu; k < nc; ++k) reflect_column(W, ld, k, k, rows, nc);
+      cost_to_go_ = stage_.block(nu, nu, nw, nw);
+    } else {
+      // |c_z| of (16): the residual below the triangle is the root of the minimum of J.
+      sqrt_J = stage_.col(nu).segment(nu, rows - nu).norm();
+    }
+  }
+  if (s_.lambda == 0.0 && s_.smoothing == 0.0 &&
+      !(min_diag > std::sqrt(s_.pinv_tolerance) * max_diag)) {
+    // Rank deficient (redundant inputs, no regularisation): the minimum-norm solution needs the
+    // whole problem at once; the dense route's COD gives it.
+    return p.condensed() ? solve_square_root_dense(p, w, wv, u_prev, u_all, sqrt_J) : fail();
+  }
+  // Forward: u_0 = -R_uu,0^{-1} c1, then X_j and u_j = -R_uu,j^{-1} R_uz,j z_j.
+  double* u = u_all.data();
+  for (int i = 0; i < nu; ++i) u[i] = gains_(i, nu);
+  back_substitute_negated(gains_.data(), lg, nu, u);
+  z_.head(nx) = p.X0;
+  z_(one) = 1.0;
+  for (int j = 1; j < N; ++j) {
+    const double* u_last = u + (j - 1) * nu;
+    x_next_.noalias() = p.A * z_.head(nx);
+    for (int i = 0; i < nu; ++i) x_next_ += p.B.col(i) * u_last[i];
+    x_next_ += p.d;
+    z_.head(nx) = x_next_;
+    for (int i = 0; i < np; ++i) z_(nx + i) = u_last[i];
+    const double* gain = gains_.data() + j * nc * lg;
+    double* uj = u + j * nu;
+    for (int i = 0; i < nu; ++i) {
+      double t = 0.0;
+      for (int c = 0; c < nw; ++c) t += gain[i + (nu + c) * lg] * z_(c);
+      uj[i] = t;
+    }
+    back_substitute_negated(gain, lg, nu, uj);
+  }
+  if (!u_all.allFinite() || !std::isfinite(sqrt_J)) return fail();
   return LawStatus::kOk;
 }
 

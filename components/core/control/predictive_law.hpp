@@ -27,9 +27,40 @@
 // 1e-12 gives micrometre errors (Fig. 3) and 5e-8 millimetre errors (Fig. 4); read as the
 // root-form lambda (J weight lambda^2), 5e-8 would weigh 2.5e-15 and change nothing.
 //
-// Square root (13)-(16): Householder QR of the stacked system
-//   [G; sqrt(lambda) I; sqrt(mu) D] u = [w - f; 0; sqrt(mu) d0]   ->   [R; 0] u = [c1; c_z],
+// Square root (13)-(16), dense (`solver: square_root_dense`): Householder QR of the stacked system
+//   [G; sqrt(q_v) G_v; sqrt(lambda) I; sqrt(mu) D] u = [w - f; sqrt(q_v)(w' - f_v); 0; sqrt(mu) d0]
+//   ->   [R; 0] u = [c1; c_z],
 // back substitution R u = c1, and sqrt(J) = |c_z| exactly.  G^T G is never formed there.
+//
+// Square root, structured (`solver: square_root`, the default; issue 14): the same criterion,
+// minimised by a square-root Riccati recursion that walks the stages of the model instead of
+// the condensed G (predictive_law.cpp, solve_square_root_structured, writes the steps out):
+//   z_j = [X_j; u_{j-1}; 1]  (u_{j-1} only with mu > 0; the 1 carries d, w and d0)
+//   cost-to-go V_j(z_j) = |S_j z_j|^2, S_j upper triangular (n_w x n_w, n_w = 2n + [mu] n_u + 1)
+//   S_N: the output rows at X_N, [C 0 -w_N; sqrt(q_v) C' 0 -sqrt(q_v) w'_N]
+//   stage j: Householder QR of [S_{j+1} [B; I; 0] | S_{j+1} [A 0 d; 0 0 0; 0 0 1]]
+//                               [sqrt(lambda) I  | 0                       ]
+//                               [sqrt(mu) I      | [0 -sqrt(mu) I 0]       ]
+//                               [0               | output rows at X_j      ]  (j >= 1)
+//            -> [R_uu,j R_uz,j; 0 S_j],  u_j = -R_uu,j^{-1} R_uz,j z_j
+//   stage 0 with z_0 = [X(k); u(k-1); 1] known: QR of [W_u | W_z z_0] -> [R_uu,0 c1; 0 c_z],
+//   sqrt(J) = |c_z| exactly (the minimum of J, as the dense QR gives it); then the input
+//   sequence forward: u_0 = -R_uu,0^{-1} c1, X_{j+1} = A X_j + B u_j + d, u_j as above.
+// Each stage is an orthogonal transformation of rows of the sparse (state-carrying) form of the
+// same least-squares problem, so no normal matrix is formed here either. A rank-deficient R_uu,j
+// is possible only with lambda = mu = 0 (otherwise sigma_min(R_uu,j) >= sqrt(lambda + mu)):
+// that case falls back to the dense route (a COD of its R), which needs the condensed G.
+//
+// Operations (flops, leading terms; n_u inputs, n poses, n_x = 2n states, N stages; v, l, s are
+// 1 when the velocity, lambda and smoothing terms are on, else 0):
+//   classical (11):  G^T G 2 N n (1 + v) (N n_u)^2, Cholesky (N n_u)^3 / 3, solves 2 (N n_u)^2:
+//                    cubic in N (two-step, paper criterion, N = 10: 63 kflop; N = 40: 3.5 Mflop)
+//   dense QR (16):   2 c^2 (r - c / 3), c = N n_u + 1, r = N (n (1 + v) + n_u (l + s)): cubic in N
+//                    (two-step, paper, N = 10: 91 kflop; N = 40: 5.6 Mflop)
+//   structured:      per stage n_x (n_x + 1)(n_x + n_u + 1) to form S_{j+1} [B A d] plus the QR
+//                    of the stage matrix (n_u + n_w columns, n_w + n_u (l + s) + n (1 + v) rows),
+//                    about 2 (n_u + n_w)^2 (rows - (n_u + n_w) / 3): linear in N
+//                    (two-step, paper: about 2.1 kflop a stage, N = 10: 21 kflop; N = 40: 84 kflop)
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -40,22 +71,40 @@
 
 namespace pgpc {
 
-enum class Solver { kClassical, kSquareRoot };
+enum class Solver {
+  kClassical,        ///< (11), the normal equations with Cholesky (`classical`)
+  kSquareRoot,       ///< (13)-(16) by the structured recursion over the stages (`square_root`)
+  kSquareRootDense,  ///< (13)-(16) by a dense QR of the stacked condensed system (`square_root_dense`)
+};
 
-/// f and G of (7)-(8).
+/// The problem over the horizon: the model form (A, B, d from X0; the structured law reads it)
+/// and the condensed form (7)-(8) (f, G; the dense laws read it), which is sized only when asked
+/// for (it costs O(N^2) to fill).
 struct Prediction {
+  int horizon = 0;     ///< N
+  int outputs = 0;     ///< n (the pose x = C X = X.head(n); its velocity X.tail(n))
+  StateMatrix A;       ///< X(k+1) = A X + B u + d, constant over the horizon (6)
+  StateInputMatrix B;
+  StateVector d;
+  StateVector X0;      ///< X(k)
   Eigen::VectorXd f;   ///< N n
   Eigen::MatrixXd G;   ///< N n x N n_u
   Eigen::VectorXd fv;  ///< N n, the velocities' free response (empty unless asked for)
   Eigen::MatrixXd Gv;  ///< N n x N n_u (empty unless asked for)
+
+  bool condensed() const { return G.size() > 0; }
 };
 
-/// Sizes a Prediction (allocates; call at configure time); velocities: also f_v and G_v.
-void resize_prediction(Prediction& p, int horizon, int outputs, int inputs, bool velocities = false);
-/// Fills f and G (and f_v, G_v where sized) from the discrete model at state X; no heap
+/// Sizes a Prediction (allocates; call at configure time); velocities: also f_v and G_v;
+/// condensed = false: only the model form (f, G, f_v, G_v stay empty).
+void resize_prediction(Prediction& p, int horizon, int outputs, int inputs, bool velocities = false,
+                       bool condensed = true);
+/// Stores the model form (A, B, d, X) and fills f and G (and f_v, G_v) where sized; no heap
 /// allocation.
 void predict(const DiscreteModel& model, const Eigen::Ref<const Eigen::VectorXd>& X, int horizon,
              int outputs, Prediction& out) noexcept;
+/// Fills the condensed form of p (sized) from its model form; no heap allocation.
+void condense(Prediction& p) noexcept;
 
 enum class LawStatus {
   kOk,
@@ -78,22 +127,31 @@ class PredictiveLaw {
   /// outputs: n (the pose size), inputs: n_u. Allocates every workspace.
   void configure(const LawSettings& settings, int outputs, int inputs);
 
-  /// Minimises J with the configured solver. u_all (N n_u) receives the whole input sequence;
+  /// Minimises J with the configured solver (kSquareRoot reads the model form of p, the others the
+  /// condensed form). u_all (N n_u) receives the whole input sequence;
   /// u(k) is its first block. wv holds the planned velocities at the samples of w (N n; read only
   /// with velocity_weight > 0). u_prev is u(k-1) for the smoothing term. No heap allocation.
   LawStatus solve(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
                   const Eigen::Ref<const Eigen::VectorXd>& wv,
                   const Eigen::Ref<const Eigen::VectorXd>& u_prev, Eigen::Ref<Eigen::VectorXd> u_all,
                   double& sqrt_J) noexcept;
-  /// Both laws, callable directly (the equivalence tests compare them on one problem).
+  /// The three forms, callable directly (the equivalence tests compare them on one problem). The
+  /// dense ones need the condensed form (kFailed without it).
   LawStatus solve_classical(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
-                  const Eigen::Ref<const Eigen::VectorXd>& wv,
+                            const Eigen::Ref<const Eigen::VectorXd>& wv,
                             const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                             Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept;
-  LawStatus solve_square_root(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
-                  const Eigen::Ref<const Eigen::VectorXd>& wv,
-                              const Eigen::Ref<const Eigen::VectorXd>& u_prev,
-                              Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept;
+  LawStatus solve_square_root_dense(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+                                    const Eigen::Ref<const Eigen::VectorXd>& wv,
+                                    const Eigen::Ref<const Eigen::VectorXd>& u_prev,
+                                    Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept;
+  /// The structured recursion; reads only the model form, except in the rank-deficient case
+  /// (lambda = mu = 0), which falls back to solve_square_root_dense.
+  LawStatus solve_square_root_structured(const Prediction& p,
+                                         const Eigen::Ref<const Eigen::VectorXd>& w,
+                                         const Eigen::Ref<const Eigen::VectorXd>& wv,
+                                         const Eigen::Ref<const Eigen::VectorXd>& u_prev,
+                                         Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept;
 
   /// sqrt(J) of (9) for a given input sequence, evaluated directly (no factorisation).
   double criterion_root(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
@@ -125,6 +183,17 @@ class PredictiveLaw {
   // The rank-deficient fallback (lambda = mu = 0): COD of the triangle R (its solve allocates;
   // no regularised criterion reaches it).
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod_;
+  // Structured workspace (sizes of the header comment): the stage matrix, triangularised in
+  // place; the cost-to-go factor S_{j+1}; [R_uu,j R_uz,j] of every stage; z_j.
+  int nx_ = 0;     ///< n_x = 2n
+  int np_ = 0;     ///< n_u with smoothing (u_{j-1} in z), else 0
+  int nw_ = 0;     ///< n_x + n_p + 1
+  int stage_rows_ = 0;
+  Eigen::MatrixXd stage_;   ///< stage_rows_ x (n_u + n_w)
+  Eigen::MatrixXd cost_to_go_;  ///< S, n_w x n_w upper triangular
+  Eigen::MatrixXd gains_;   ///< n_u x N (n_u + n_w): [R_uu,j R_uz,j] at columns j (n_u + n_w)
+  Eigen::VectorXd z_;       ///< n_w
+  Eigen::VectorXd x_next_;  ///< n_x
 };
 
 }  // namespace pgpc
