@@ -6,3 +6,10 @@ target_link_libraries(core_bench PRIVATE pgpc_core benchmark::benchmark)
 target_include_directories(core_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
 target_compile_definitions(core_bench PRIVATE PGPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 pgpc_warnings(core_bench)
+
+# A fixed number of calls of one workload, for instruction counts under callgrind (core_counts.sh).
+add_executable(core_counts core_counts.cpp)
+target_link_libraries(core_counts PRIVATE pgpc_core)
+target_include_directories(core_counts PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
+target_compile_definitions(core_counts PRIVATE PGPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pgpc_warnings(core_counts)

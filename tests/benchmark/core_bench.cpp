@@ -3,59 +3,30 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_problems.hpp"
 #include "central_difference.hpp"
 #include "control/allocation_stage.hpp"
-#include "control/controller_config.hpp"
-#include "control/path_controller.hpp"
-#include "robot/robot_config.hpp"
-#include "sim/plant_config.hpp"
-#include "sim/plant_simulator.hpp"
 
 namespace {
 
 using namespace pgpc;
-
-const RobotModel& robot() {
-  static const RobotModel model(
-      load_robot_description(std::string(PGPC_SOURCE_DIR) + "/config/robots/planar_4rrr.yaml"));
-  return model;
-}
-
-/// Drive angles of a pose just off home, as the encoders would give them.
-Eigen::VectorXd measured_q1() {
-  Eigen::VectorXd s(robot().coordinate_count());
-  robot().physical_coordinates(Eigen::Vector3d(2e-3, -1e-3, 0.01), s);
-  return s.segment(3, 4);
-}
-
-Solver solver_arg(int64_t arg) {
-  return arg == 0 ? Solver::kClassical : arg == 1 ? Solver::kSquareRoot : Solver::kSquareRootDense;
-}
+using bench::operating_input;
+using bench::operating_state;
+using bench::robot;
+using bench::solver_arg;
 
 /// The whole controller step (estimate, linearise, predict, solve). solver: 0 classical (11),
 /// 1 square root structured (the default), 2 square root dense QR; tracking: 0 `criterion:
 /// paper` (observer off, no velocity term), 1 the default tracking criterion (observer on).
 void ControllerStep(benchmark::State& state) {
-  ControllerSettings cs;
-  cs.law.solver = solver_arg(state.range(0));
-  cs.design = state.range(1) == 0 ? Design::kTwoStep : Design::kDirect;
-  cs.law.horizon = static_cast<int>(state.range(2));
-  const bool tracking = state.range(3) != 0;
-  cs.criterion = tracking ? Criterion::kTracking : Criterion::kPaper;
-  cs.observer.enabled = tracking;
-  PathController c;
-  c.configure(robot(), cs, 0.01);
-  c.reset(Eigen::Vector3d::Zero());
-  const Eigen::VectorXd q1 = measured_q1(), dq1 = Eigen::VectorXd::Constant(4, 0.01);
-  const Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
-  ControllerOutput out;
+  bench::ControllerStep step(solver_arg(state.range(0)),
+                             state.range(1) == 0 ? Design::kTwoStep : Design::kDirect,
+                             static_cast<int>(state.range(2)), state.range(3) != 0);
   for (auto _ : state) {
-    c.step(q1, dq1, w, w, out);
-    benchmark::DoNotOptimize(out.u.data());
+    step.run();
+    benchmark::DoNotOptimize(step.out.u.data());
   }
-  state.SetLabel(std::string(to_string(cs.law.solver)) +
-                 (cs.design == Design::kTwoStep ? " two_step " : " direct ") +
-                 to_string(cs.criterion));
+  state.SetLabel(step.label);
 }
 BENCHMARK(ControllerStep)
     ->ArgNames({"solver", "direct", "N", "tracking"})
@@ -65,50 +36,17 @@ BENCHMARK(ControllerStep)
     ->ArgsProduct({{0, 2}, {0}, {40}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
 
-/// A moving platform just off home and an input of the design, as the controller sees them.
-Eigen::VectorXd operating_state() {
-  Eigen::VectorXd X(6);
-  X << 2e-3, -1e-3, 0.01, 0.04, 0.03, -0.2;
-  return X;
-}
-Eigen::VectorXd operating_input(Design design) {
-  return design == Design::kTwoStep ? Eigen::VectorXd(Eigen::Vector3d(0.2, -0.1, 0.01))
-                                    : Eigen::VectorXd(Eigen::Vector4d(0.01, -0.02, 0.015, -0.01));
-}
-
 /// The law alone on the controller's problem at the operating point (two-step or direct, the
 /// paper criterion or the tracking one's velocity rows, lambda 1e-12): solver 0 classical (11),
 /// 1 square root structured, 2 square root dense QR (the references of issue 14).
 void LawSolve(benchmark::State& state) {
-  const Solver solver = solver_arg(state.range(0));
-  const int N = static_cast<int>(state.range(1));
-  const bool tracking = state.range(2) != 0;
-  const Design design = state.range(3) == 0 ? Design::kTwoStep : Design::kDirect;
-  Linearizer lin;
-  lin.configure(robot(), design, 0.01);
-  const Eigen::VectorXd X0 = operating_state(), u0 = operating_input(design);
-  DiscreteModel dm;
-  lin.linearize(X0, u0, dm);
-  const int n = robot().dof(), nu = lin.input_size();
-  Prediction p;
-  resize_prediction(p, N, n, nu, tracking, true);
-  predict(dm, X0, N, n, p);
-  Eigen::VectorXd w = p.f, wv = tracking ? p.fv : Eigen::VectorXd();
-  for (int j = 0; j < N; ++j) w.segment(j * n, n).array() += 1e-3 * (j + 1);
-  LawSettings s;
-  s.solver = solver;
-  s.horizon = N;
-  s.velocity_weight = tracking ? 4e-6 : 0.0;
-  PredictiveLaw law;
-  law.configure(s, n, nu);
-  Eigen::VectorXd u(N * nu);
-  double sqrt_J = 0.0;
+  bench::LawSolve law(solver_arg(state.range(0)), static_cast<int>(state.range(1)),
+                      state.range(2) != 0, state.range(3) == 0 ? Design::kTwoStep : Design::kDirect);
   for (auto _ : state) {
-    law.solve(p, w, wv, u0, u, sqrt_J);
-    benchmark::DoNotOptimize(u.data());
+    law.run();
+    benchmark::DoNotOptimize(law.u.data());
   }
-  state.SetLabel(std::string(to_string(solver)) + (tracking ? " tracking" : " paper") +
-                 (design == Design::kTwoStep ? " two_step" : " direct"));
+  state.SetLabel(law.label);
 }
 BENCHMARK(LawSolve)
     ->ArgNames({"solver", "N", "tracking", "direct"})
@@ -196,21 +134,12 @@ BENCHMARK(AllocationStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 /// One plant sample (step + measure) from rest at home under a small constant torque.
 void run_plant(benchmark::State& state, bool dense_reference) {
-  const std::string profile = state.range(0) == 0 ? "ideal" : "with_drives";
-  const PlantConfig pc =
-      load_plant_config(std::string(PGPC_SOURCE_DIR) + "/config/plants/" + profile + ".yaml");
-  PlantSimulator plant;
-  plant.configure(robot(), pc, 0.01, Eigen::Vector3d::Zero());
-  plant.use_dense_reference(dense_reference);
-  const Eigen::Vector4d torque(0.01, -0.01, 0.01, -0.01);
-  Eigen::VectorXd q1(4), dq1(4);
+  bench::PlantStep plant(state.range(0) != 0, dense_reference);
   for (auto _ : state) {
-    plant.step(torque);
-    plant.measure(q1, dq1);
-    benchmark::DoNotOptimize(q1.data());
+    plant.run();
+    benchmark::DoNotOptimize(plant.q1.data());
   }
-  state.SetLabel(profile + ", " + std::to_string(pc.substeps) + " sub-steps per Ts" +
-                 (dense_reference ? ", dense reference solve" : ""));
+  state.SetLabel(plant.label);
 }
 
 void PlantStep(benchmark::State& state) { run_plant(state, false); }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace pgpc {
 
@@ -11,8 +12,12 @@ namespace {
 
 /// One Householder reflection of the column-major a (leading dimension ld): rows [p, m) of
 /// column k are reflected onto a(p, k) (a(p+1.., k) = 0), and the same reflection is applied to
-/// columns (k, cols). Nothing to do when a(p+1.., k) is already zero.
-inline void reflect_column(double* a, Eigen::Index ld, int k, int p, int m, int cols) noexcept {
+/// columns (k, cols). Nothing to do when a(p+1.., k) is already zero. The columns are taken two
+/// at a time (independent sums, the Householder vector loaded once for both). The bounds are
+/// ints, or std::integral_constant where the sizes are known at compile time (the same
+/// arithmetic in the same order, so the same bits, with the loops unrolled).
+template <typename Ld, typename K, typename P, typename M, typename Cols>
+inline void reflect_column(double* a, Ld ld, K k, P p, M m, Cols cols) noexcept {
   double* x = a + k * ld;
   double sigma = 0.0;
   for (int i = p + 1; i < m; ++i) sigma += x[i] * x[i];
@@ -20,18 +25,123 @@ inline void reflect_column(double* a, Eigen::Index ld, int k, int p, int m, int 
   const double x0 = x[p];
   const double norm = std::sqrt(x0 * x0 + sigma);
   const double alpha = x0 > 0.0 ? -norm : norm;
-  const double v0 = x0 - alpha;  // |v0| = |x0| + norm: no cancellation
-  const double tau = 2.0 / (v0 * v0 + sigma);
-  for (int c = k + 1; c < cols; ++c) {
-    double* y = a + c * ld;
-    double t = v0 * y[p];
-    for (int i = p + 1; i < m; ++i) t += x[i] * y[i];
+  x[p] = x0 - alpha;  // v = [x0 - alpha; x(p+1..)], |v(0)| = |x0| + norm: no cancellation
+  const double tau = 2.0 / (x[p] * x[p] + sigma);
+  const double* v = x + p;
+  const int len = m - p;
+  int c = k + 1;
+  for (; c + 1 < cols; c += 2) {
+    double* y0 = a + c * ld + p;
+    double* y1 = y0 + ld;
+    double t0 = 0.0, t1 = 0.0;
+    for (int i = 0; i < len; ++i) {
+      t0 += v[i] * y0[i];
+      t1 += v[i] * y1[i];
+    }
+    t0 *= tau;
+    t1 *= tau;
+    for (int i = 0; i < len; ++i) {
+      y0[i] -= t0 * v[i];
+      y1[i] -= t1 * v[i];
+    }
+  }
+  if (c < cols) {
+    double* y = a + c * ld + p;
+    double t = 0.0;
+    for (int i = 0; i < len; ++i) t += v[i] * y[i];
     t *= tau;
-    y[p] -= t * v0;
-    for (int i = p + 1; i < m; ++i) y[i] -= t * x[i];
+    for (int i = 0; i < len; ++i) y[i] -= t * v[i];
   }
   x[p] = alpha;
   for (int i = p + 1; i < m; ++i) x[i] = 0.0;
+}
+
+template <int N>
+using Int = std::integral_constant<int, N>;
+
+/// reflect_column with every size known at compile time (pivot row K). The sums v^T y of all
+/// the columns run together, row by row, so that they do not wait on each other; each is still
+/// summed over the rows in order, so the result is the generic form's to the bit.
+template <int LD, int K, int M, int COLS>
+inline void reflect_column_fixed(double* a) noexcept {
+  constexpr int kLen = M - K, kCols = COLS - K - 1;
+  constexpr std::size_t kSums = kCols > 0 ? static_cast<std::size_t>(kCols) : 1;
+  double* x = a + K * LD + K;
+  double sigma = 0.0;
+#pragma GCC unroll 32
+  for (int i = 1; i < kLen; ++i) sigma += x[i] * x[i];
+  if (sigma == 0.0) return;
+  const double x0 = x[0];
+  const double norm = std::sqrt(x0 * x0 + sigma);
+  const double alpha = x0 > 0.0 ? -norm : norm;
+  x[0] = x0 - alpha;
+  const double tau = 2.0 / (x[0] * x[0] + sigma);
+  if constexpr (kCols > 0) {
+    double* y = x + LD;
+    double t[kSums] = {};
+#pragma GCC unroll 32
+    for (int i = 0; i < kLen; ++i) {
+#pragma GCC unroll 32
+      for (int c = 0; c < kCols; ++c) t[c] += x[i] * y[c * LD + i];
+    }
+#pragma GCC unroll 32
+    for (int c = 0; c < kCols; ++c) {
+      const double tc = t[c] * tau;
+#pragma GCC unroll 32
+      for (int i = 0; i < kLen; ++i) y[c * LD + i] -= tc * x[i];
+    }
+  }
+  x[0] = alpha;
+#pragma GCC unroll 32
+  for (int i = 1; i < kLen; ++i) x[i] = 0.0;
+}
+
+/// Reflections of columns K..KEND-1 (pivot row = column) over rows [K, M), applied to the
+/// columns up to COLS, all sizes known at compile time.
+template <int LD, int K, int KEND, int M, int COLS>
+inline void reflect_columns(double* a) noexcept {
+  if constexpr (K < KEND) {
+    reflect_column_fixed<LD, K, M, COLS>(a);
+    reflect_columns<LD, K + 1, KEND, M, COLS>(a);
+  }
+}
+
+/// The QR of one stage matrix (solve_square_root_structured): phase 1 reflects the n_u input
+/// columns over the rows that hold inputs ([k, input_rows)); phase 2 (not at the first stage,
+/// whose z is known) the n_w columns of z over all rows. The fixed-size form for the common
+/// geometries; the generic one for any other.
+template <int LD, int NU, int NC, int R1>
+void triangularise_stage_fixed(double* W, bool first_stage) noexcept {
+  if (first_stage) {
+    reflect_columns<LD, 0, NU, R1, NU + 1>(W);
+    return;
+  }
+  reflect_columns<LD, 0, NU, R1, NC>(W);
+  reflect_columns<LD, NU, NC, LD, NC>(W);
+}
+
+/// W(0..n_x-1, 0..n_u+n_x-1) = S_x [B A] (first stage: S_x B), S_x the first n_x rows and
+/// columns of S (upper triangular), [B A] contiguous with n_x rows; sizes fixed.
+template <int NX, int NU>
+void stage_products_fixed(const double* S, Eigen::Index ls, const double* BA, double* W,
+                          Eigen::Index ld, bool first_stage) noexcept {
+  using Stride = Eigen::OuterStride<>;
+  const Eigen::Map<const Eigen::Matrix<double, NX, NX>, 0, Stride> Sx(S, Stride(ls));
+  if (first_stage) {
+    Eigen::Map<Eigen::Matrix<double, NX, NU>, 0, Stride>(W, Stride(ld)) =
+        Sx.lazyProduct(Eigen::Map<const Eigen::Matrix<double, NX, NU>>(BA));
+  } else {
+    Eigen::Map<Eigen::Matrix<double, NX, NU + NX>, 0, Stride>(W, Stride(ld)) =
+        Sx.lazyProduct(Eigen::Map<const Eigen::Matrix<double, NX, NU + NX>>(BA));
+  }
+}
+
+void triangularise_stage_generic(double* W, Eigen::Index ld, int nu, int nc, int input_rows,
+                                 int rows, bool first_stage) noexcept {
+  const int cols = first_stage ? nu + 1 : nc;
+  for (int k = 0; k < nu; ++k) reflect_column(W, ld, k, k, input_rows, cols);
+  if (first_stage) return;
+  for (int k = nu; k < nc; ++k) reflect_column(W, ld, k, k, rows, nc);
 }
 
 /// Solves the upper-triangular R u = -r (n_u x n_u, column-major, leading dimension ld) in place.
@@ -126,6 +236,31 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
                 (s_.velocity_weight > 0.0 ? 2 : 1) * outputs;
   stage_rows_ = std::max(stage_rows_, inputs + nw_);
   stage_.setZero(stage_rows_, inputs + nw_);
+  // The fixed-size stage QR for the laboratory robots' geometries (n = 3; two-step n_u = 3 or
+  // direct n_u = 4; lambda > 0; with or without smoothing and velocity rows); generic otherwise.
+  fixed_stage_ = nullptr;
+  fixed_products_ = nullptr;
+  model_.setZero(nx_, inputs + nx_);
+  if (nx_ == 6 && inputs == 3) fixed_products_ = &stage_products_fixed<6, 3>;
+  if (nx_ == 6 && inputs == 4) fixed_products_ = &stage_products_fixed<6, 4>;
+  const int input_rows = nw_ + (s_.lambda > 0.0 ? inputs : 0) + np_;
+  const auto pick = [&](auto ld, auto nu, auto np) {
+    constexpr int kNu = decltype(nu)::value, kNp = decltype(np)::value;
+    constexpr int kNc = kNu + 6 + kNp + 1, kR1 = 6 + kNp + 1 + kNu + kNp;
+    if (inputs == kNu && np_ == kNp && nx_ == 6 && s_.lambda > 0.0 && input_rows == kR1 &&
+        stage_rows_ == decltype(ld)::value) {
+      fixed_stage_ = &triangularise_stage_fixed<decltype(ld)::value, kNu, kNc, kR1>;
+    }
+  };
+  // stage rows: R1 + 3 (paper) or R1 + 6 (velocity rows)
+  pick(Int<13>{}, Int<3>{}, Int<0>{});
+  pick(Int<16>{}, Int<3>{}, Int<0>{});
+  pick(Int<19>{}, Int<3>{}, Int<3>{});
+  pick(Int<22>{}, Int<3>{}, Int<3>{});
+  pick(Int<14>{}, Int<4>{}, Int<0>{});
+  pick(Int<17>{}, Int<4>{}, Int<0>{});
+  pick(Int<22>{}, Int<4>{}, Int<4>{});
+  pick(Int<25>{}, Int<4>{}, Int<4>{});
   cost_to_go_.setZero(nw_, nw_);
   gains_.setZero(inputs, settings.horizon * (inputs + nw_));
   z_.setZero(nw_);
@@ -347,12 +482,9 @@ LawStatus PredictiveLaw::solve_square_root_structured(
       !w.allFinite() || (velocities && !wv.allFinite()) || (np > 0 && !u_prev.allFinite())) {
     return fail();
   }
-  const Eigen::Index ld = stage_.rows(), ls = cost_to_go_.rows(), la = p.A.rows(),
-                     lb = p.B.rows(), lg = gains_.rows();
+  const Eigen::Index ld = stage_.rows(), ls = cost_to_go_.rows(), lg = gains_.rows();
   double* W = stage_.data();
   double* S = cost_to_go_.data();
-  const double* A = p.A.data();
-  const double* B = p.B.data();
   const double* d = p.d.data();
   const int one = nw - 1;  // the index of the 1 in z
 
@@ -366,45 +498,42 @@ LawStatus PredictiveLaw::solve_square_root_structured(
       S[n + i + one * ls] = -root_qv * wv((N - 1) * n + i);
     }
   }
+  // [B A] contiguous (n_x rows), and A X(k) + d for the first stage.
+  model_.leftCols(nu) = p.B;
+  model_.rightCols(nx) = p.A;
+  const double* BA = model_.data();
+  x_next_.noalias() = p.A * p.X0;
+  x_next_ += p.d;
   double max_diag = 0.0, min_diag = std::numeric_limits<double>::infinity();
   for (int j = N - 1; j >= 0; --j) {
     stage_.setZero();
-    // Rows 0..n_w-1: S_{j+1} times z_{j+1} = [A X_j + B u_j + d; u_j; 1] in (u_j, z_j); S is
-    // upper triangular, so row r of S meets rows c >= r of A, B, d only.
-    for (int i = 0; i < nu; ++i) {
-      double* col = W + i * ld;
-      for (int c = 0; c < nx; ++c) {
-        const double b = B[c + i * lb];
-        for (int r = 0; r <= c; ++r) col[r] += S[r + c * ls] * b;
-      }
-      if (np > 0) {
-        for (int r = 0; r <= nx + i; ++r) col[r] += S[r + (nx + i) * ls];
-      }
-    }
-    double* one_col = W + (nu + one) * ld;
-    if (j > 0) {
-      for (int k = 0; k < nx; ++k) {
-        double* col = W + (nu + k) * ld;
+    // Rows 0..n_w-1: S_{j+1} times z_{j+1} = [A X_j + B u_j + d; u_j; 1] in (u_j, z_j). S is
+    // upper triangular (zeros stored below the diagonal): only its first n_x rows meet A, B, d.
+    if (fixed_products_ != nullptr) {
+      fixed_products_(S, ls, BA, W, ld, j == 0);
+    } else {
+      const int cols = j > 0 ? nu + nx : nu;
+      for (int k = 0; k < cols; ++k) {
+        double* col = W + k * ld;
         for (int c = 0; c < nx; ++c) {
-          const double a = A[c + k * la];
-          for (int r = 0; r <= c; ++r) col[r] += S[r + c * ls] * a;
+          const double m = BA[c + k * nx];
+          for (int r = 0; r < nx; ++r) col[r] += S[r + c * ls] * m;
         }
       }
-      for (int c = 0; c < nx; ++c) {
-        for (int r = 0; r <= c; ++r) one_col[r] += S[r + c * ls] * d[c];
-      }
-      for (int r = 0; r < nw; ++r) one_col[r] += S[r + one * ls];
-    } else {
-      // z_0 = [X(k); u(k-1); 1] is known: one column b = [S_1 [A X(k) + d; 0; 1]; 0;
-      // -sqrt(mu) u(k-1)] in place of the n_w columns of z (written to column n_u).
-      one_col = W + nu * ld;
-      x_next_.noalias() = p.A * p.X0;
-      x_next_ += p.d;
-      for (int c = 0; c < nx; ++c) {
-        for (int r = 0; r <= c; ++r) one_col[r] += S[r + c * ls] * x_next_(c);
-      }
-      for (int r = 0; r < nw; ++r) one_col[r] += S[r + one * ls];
     }
+    for (int i = 0; i < np; ++i) {
+      double* col = W + i * ld;
+      for (int r = 0; r <= nx + i; ++r) col[r] += S[r + (nx + i) * ls];
+    }
+    // The column of the 1: S_{j+1} [d; 0; 1]; at the first stage z_0 = [X(k); u(k-1); 1] is
+    // known, and one column b = [S_1 [A X(k) + d; 0; 1]; 0; -sqrt(mu) u(k-1)] takes the place of
+    // the n_w columns of z (written to column n_u).
+    double* one_col = W + (j > 0 ? nu + one : nu) * ld;
+    const double* offset = j > 0 ? d : x_next_.data();
+    for (int c = 0; c < nx; ++c) {
+      for (int r = 0; r < nx; ++r) one_col[r] += S[r + c * ls] * offset[c];
+    }
+    for (int r = 0; r < nw; ++r) one_col[r] += S[r + one * ls];
     // lambda |u_j|^2 and mu |u_j - u_{j-1}|^2.
     for (int i = 0; i < lambda_rows; ++i) W[nw + i + i * ld] = root_lambda;
     for (int i = 0; i < np; ++i) {
@@ -430,7 +559,11 @@ LawStatus PredictiveLaw::solve_square_root_structured(
     }
     // Eliminate u_j (only the rows that hold it), then triangularise the rest into S_j.
     const int cols = j > 0 ? nc : nu + 1;
-    for (int k = 0; k < nu; ++k) reflect_column(W, ld, k, k, input_rows, cols);
+    if (fixed_stage_ != nullptr) {
+      fixed_stage_(W, j == 0);
+    } else {
+      triangularise_stage_generic(W, ld, nu, nc, input_rows, rows, j == 0);
+    }
     for (int k = 0; k < nu; ++k) {
       const double r = std::abs(W[k + k * ld]);
       max_diag = std::max(max_diag, r);
@@ -441,7 +574,6 @@ LawStatus PredictiveLaw::solve_square_root_structured(
       for (int i = 0; i < nu; ++i) gain[i + c * lg] = W[i + c * ld];
     }
     if (j > 0) {
-      for (int k = nu; k < nc; ++k) reflect_column(W, ld, k, k, rows, nc);
       cost_to_go_ = stage_.block(nu, nu, nw, nw);
     } else {
       // |c_z| of (16): the residual below the triangle is the root of the minimum of J.

@@ -194,6 +194,11 @@ class PredictiveLaw {
   Eigen::MatrixXd gains_;   ///< n_u x N (n_u + n_w): [R_uu,j R_uz,j] at columns j (n_u + n_w)
   Eigen::VectorXd z_;       ///< n_w
   Eigen::VectorXd x_next_;  ///< n_x
+  /// The stage QR with its sizes fixed at compile time, where configure() found one for them.
+  void (*fixed_stage_)(double* stage, bool first_stage) noexcept = nullptr;
+  void (*fixed_products_)(const double* S, Eigen::Index ls, const double* BA, double* stage,
+                          Eigen::Index ld, bool first_stage) noexcept = nullptr;
+  Eigen::MatrixXd model_;   ///< [B A], n_x x (n_u + n_x)
 };
 
 }  // namespace pgpc
