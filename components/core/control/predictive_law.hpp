@@ -51,16 +51,20 @@
 // is possible only with lambda = mu = 0 (otherwise sigma_min(R_uu,j) >= sqrt(lambda + mu)):
 // that case falls back to the dense route (a COD of its R), which needs the condensed G.
 //
-// Operations (flops, leading terms; n_u inputs, n poses, n_x = 2n states, N stages; v, l, s are
-// 1 when the velocity, lambda and smoothing terms are on, else 0):
-//   classical (11):  G^T G 2 N n (1 + v) (N n_u)^2, Cholesky (N n_u)^3 / 3, solves 2 (N n_u)^2:
-//                    cubic in N (two-step, paper criterion, N = 10: 63 kflop; N = 40: 3.5 Mflop)
-//   dense QR (16):   2 c^2 (r - c / 3), c = N n_u + 1, r = N (n (1 + v) + n_u (l + s)): cubic in N
-//                    (two-step, paper, N = 10: 91 kflop; N = 40: 5.6 Mflop)
-//   structured:      per stage n_x (n_x + 1)(n_x + n_u + 1) to form S_{j+1} [B A d] plus the QR
-//                    of the stage matrix (n_u + n_w columns, n_w + n_u (l + s) + n (1 + v) rows),
-//                    about 2 (n_u + n_w)^2 (rows - (n_u + n_w) / 3): linear in N
-//                    (two-step, paper: about 2.1 kflop a stage, N = 10: 21 kflop; N = 40: 84 kflop)
+// Operations (flops; n_u inputs, n poses, n_x = 2n states, N stages; v, l, s are 1 when the
+// velocity, lambda and smoothing terms are on, else 0; in brackets the two-step design, n = n_u =
+// 3, lambda > 0, paper criterion / tracking criterion):
+//   classical (11):  G^T G 2 N n (1 + v) (N n_u)^2, Cholesky (N n_u)^3 / 3, solves 2 (N n_u)^2,
+//                    cubic in N [N = 10: 67 / 122 kflop; N = 40: 4.1 / 7.6 Mflop]
+//   dense QR (16):   2 c^2 (r - c / 3), c = N n_u + 1 columns, r = N (n (1 + v) + n_u (l + s))
+//                    rows: cubic in N [N = 10: 96 / 153 kflop; N = 40: 5.8 / 9.4 Mflop]
+//   structured:      per stage 2 n_x^2 (n_u + n_x + 1) for S_{j+1} [B A d], and the QR of the
+//                    stage matrix (n_c = n_u + n_w columns, n_r = n_w + n_u (l + s) + n (1 + v)
+//                    rows), sum_k 4 (n_r - k)(n_c - k - 1) ~ 2 n_c^2 (n_r - n_c / 3): linear in N
+//                    [2.5 / 2.8 kflop a stage; N = 10: 26 / 29 kflop; N = 40: 104 / 116 kflop]
+// Instruction counts (callgrind) and times are in README.md; the stage QR and the products run
+// with their sizes fixed at compile time for n = 3, n_u = 3 or 4, lambda > 0 (the laboratory
+// robots' geometries), generic loops otherwise.
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
