@@ -5,6 +5,8 @@ add_subdirectory(offline)
 # The drive link (no DDS): the wire protocol library and the drive emulator process.
 add_subdirectory(drive_protocol)
 add_subdirectory(drive_emulator)
+# The MCAP writer (no DDS) and the topic types' MCAP schemas (the recorder's run.mcap).
+add_subdirectory(mcap)
 # The RTPS datagram validator (dds/rtps_validator.*): pure C++ over bytes, no Fast DDS, so the
 # unit tests and the fuzzer build it without DDS; pgpc_dds runs it on every UDP datagram.
 add_library(pgpc_rtps_validator STATIC dds/rtps_validator.cpp)
