@@ -9,11 +9,17 @@
 //   out  pgpc/status             ComponentStatus
 //   out  --out DIR/log.csv, DIR/summary.json       (RunLog, run_info(setup): byte-identical to
 //                                                  gpc_offline's for a lockstep run)
+//   out  --out DIR/run.mcap                        every message of the five topics as taken,
+//                                                  CDR in MCAP (mcap_recording.hpp), for
+//                                                  Foxglove / Lichtblick and the mcap tools
 //
 // Durability: log.csv is streamed, a row as soon as it settles (all four parts in, or the plant
 // a second past it), flushed every 20 ms in whole lines, so a recorder killed at any moment
 // leaves a readable log.csv up to its last flush; summary.json is written at the end only, by
-// temp file and rename (whole or absent, never partial).
+// temp file and rename (whole or absent, never partial). run.mcap is written as run.mcap.part
+// by its own thread through a bounded queue (a full queue drops messages from the file, counted
+// in the stats as mcap_dropped; log.csv never waits for it) and renamed when the run ends
+// cleanly.
 //   out  stdout, one line per event, for deploy/launch:
 //          PROGRESS <k> <K> <max_error_m>        every 50 samples and at the end
 //          STATUS <name> <STATE> <samples> <dropped> <deadline_misses> [fault text]
@@ -31,10 +37,14 @@
 #include <cstdarg>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 
+#include "dds/clock.hpp"
 #include "dds/node.hpp"
+#include "mcap_recording.hpp"
 #include "loop_setup.hpp"
 #include "offline_loop.hpp"
 #include "sample_table.hpp"
@@ -46,6 +56,9 @@ using ull = unsigned long long;
 
 constexpr std::uint64_t kProgressEvery = 50;
 constexpr auto kDrainGrace = std::chrono::seconds(1);
+// run.mcap's queue: messages the writer thread may lag behind (a few seconds of the five
+// topics at 1 kHz; each slot holds the largest type's CDR, about 3.2 kB).
+constexpr std::size_t kMcapQueueSlots = 4096;
 
 /// stdout lines for the launcher: whole lines, flushed, from any thread.
 void say(const char* format, ...) PGPC_PRINTF_FORMAT(1, 2);
@@ -60,17 +73,46 @@ void say(const char* format, ...) {
   std::fflush(stdout);
 }
 
-/// Takes every sample of one topic into the table until `done` (one thread per Reader).
+/// Takes every sample of one topic into the table (when there is one) and into run.mcap (when
+/// it is recorded) until `done` (one thread per Reader).
 template <typename T>
-void collect(dds::Reader<T>& reader, SampleTable& table, const std::atomic<bool>& done) {
+void collect(dds::Reader<T>& reader, SampleTable* table, McapRecording* mcap,
+             const std::atomic<bool>& done) {
   T sample = dds::make_sample<T>();
+  const auto take_all = [&] {
+    while (reader.take(sample) == dds::TakeResult::kSample) {
+      const std::int64_t received = dds::monotonic_ns();
+      if constexpr (!std::is_same_v<T, ComponentStatus>) {
+        if (table != nullptr) table->put(sample);
+      }
+      if (mcap != nullptr) mcap->record(sample, received);
+    }
+  };
   while (!done.load()) {
     if (reader.wait(node::kPoll) == dds::WaitResult::kStopped) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
-    while (reader.take(sample) == dds::TakeResult::kSample) table.put(sample);
+    take_all();
   }
-  while (reader.take(sample) == dds::TakeResult::kSample) table.put(sample);
+  take_all();
+}
+
+/// run.mcap.part opened, or nothing (logged) if it cannot be: log.csv is the run's record.
+std::unique_ptr<McapRecording> open_mcap(const std::string& out_dir, const node::Node& node,
+                                         const LoopSetup& setup) {
+  try {
+    McapRecording::Metadata run;
+    run["deploy_file"] = node.deploy().source;
+    run["deploy_name"] = node.deploy().name;
+    run["domain"] = std::to_string(node.domain());
+    run["timing"] = setup.deploy.timing == TimingMode::kLockstep ? "lockstep" : "realtime";
+    run["Ts_s"] = std::to_string(setup.deploy.Ts);
+    run["samples_planned"] = std::to_string(setup.trajectory->sample_count());
+    return std::make_unique<McapRecording>(out_dir, kMcapQueueSlots, run);
+  } catch (const std::exception& e) {
+    dds::log_warn("run.mcap is not recorded: %s", e.what());
+    return nullptr;
+  }
 }
 
 int run_recorder(node::Node& node) {
@@ -104,6 +146,9 @@ int run_recorder(node::Node& node) {
   dds::Reader<DriveState> states(node.participant(), profile);
   dds::Reader<GeneralizedForce> forces(node.participant(), profile);
   dds::Reader<DriveCommand> commands(node.participant(), profile);
+  // pgpc/status for run.mcap (the node's own watcher keeps only the latest per component).
+  dds::Reader<ComponentStatus> statuses(node.participant());
+  const std::unique_ptr<McapRecording> mcap = open_mcap(out_dir, node, setup);
   node.wait_for_peers(references, 1);
   node.wait_for_peers(states, 1);
   node.wait_for_peers(forces, 1);
@@ -112,10 +157,11 @@ int run_recorder(node::Node& node) {
 
   std::atomic<bool> done{false};
   std::thread threads[] = {
-      std::thread([&] { collect(references, table, done); }),
-      std::thread([&] { collect(states, table, done); }),
-      std::thread([&] { collect(forces, table, done); }),
-      std::thread([&] { collect(commands, table, done); })};
+      std::thread([&] { collect(references, &table, mcap.get(), done); }),
+      std::thread([&] { collect(states, &table, mcap.get(), done); }),
+      std::thread([&] { collect(forces, &table, mcap.get(), done); }),
+      std::thread([&] { collect(commands, &table, mcap.get(), done); }),
+      std::thread([&] { collect<ComponentStatus>(statuses, nullptr, mcap.get(), done); })};
 
   // log.csv as it grows (the rows also stay in `log`, for the summary at the end).
   RunLog log;
@@ -168,6 +214,13 @@ int run_recorder(node::Node& node) {
     }
   }
   RunLog::write_summary_json(out_dir + "/summary.json", run_info(setup), summary);
+  if (mcap != nullptr) {
+    if (!mcap->finish()) dds::log_warn("run.mcap not completed: %s", mcap->error().c_str());
+    node.stat("mcap_messages", static_cast<double>(mcap->written()));
+    node.stat("mcap_dropped", static_cast<double>(mcap->dropped()));
+    node.stat("mcap_chunks", static_cast<double>(mcap->chunks()));
+    node.stat("mcap_written", mcap->error().empty() ? 1.0 : 0.0);
+  }
   if (incomplete > 0) {
     dds::log_warn("%llu of %llu rows lack a part (marked \"missing\")",
                   static_cast<ull>(incomplete), static_cast<ull>(count));
