@@ -54,14 +54,15 @@ endforeach()
 # 7429 + 250 d); the DDS Security tests (security_test.cpp) domains 200-219.
 add_executable(pgpc_process_tests
   lockstep_test.cpp malformed_command_test.cpp bad_config_test.cpp two_hosts_test.cpp
-  supervision_test.cpp rtps_attack_test.cpp security_test.cpp)
+  supervision_test.cpp rtps_attack_test.cpp security_test.cpp mcap_test.cpp)
 # Realtime runs: their timing depends on the CPU being free, so ctest runs them alone.
 add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp durability_test.cpp
   rtps_attack_realtime_test.cpp)
 foreach(target pgpc_process_tests pgpc_realtime_tests)
   target_link_libraries(${target} PRIVATE pgpc_process_test_support pgpc_dds GTest::gtest_main)
   target_compile_definitions(${target} PRIVATE
-    PGPC_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/profiles.xml")
+    PGPC_QOS_FILE="${PROJECT_SOURCE_DIR}/deploy/qos/profiles.xml"
+    PGPC_NODE_MODULES="${CMAKE_BINARY_DIR}/npm/node_modules")
   add_dependencies(${target} ${pgpc_process_test_programs})
   pgpc_warnings(${target})
 endforeach()
