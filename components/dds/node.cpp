@@ -266,6 +266,13 @@ void Node::start_dds() {
                   "%u can read every topic and command the robot",
                   deploy_.source.c_str(), options.domain_id);
   }
+  if (deploy_.discovery == "server") {
+    options.discovery = dds::ParticipantOptions::Discovery::kServer;
+    options.discovery_server = deploy_.discovery_server;
+  } else if (deploy_.discovery == "peers") {
+    options.discovery = dds::ParticipantOptions::Discovery::kPeers;
+    options.discovery_peers = deploy_.discovery_peers;
+  }
   try {
     participant_ = std::make_unique<dds::Participant>(options);
   } catch (const std::exception& e) {

@@ -16,7 +16,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -82,6 +84,48 @@ void check_interfaces(const std::vector<std::string>& interfaces) {
 
 /// A file:// URI of an absolute path (what Fast DDS's security properties take).
 std::string file_uri(const std::string& path) { return "file://" + path; }
+
+/// `fastdds discovery -i 0`'s GUID prefix: Fast DDS 2.9's well-known prefix of server 0.
+constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
+
+eprosima::fastrtps::rtps::Locator_t udp_locator(const std::string& address, std::uint32_t port) {
+  eprosima::fastrtps::rtps::Locator_t locator;
+  locator.kind = LOCATOR_KIND_UDPv4;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, address);
+  locator.port = port;
+  return locator;
+}
+
+/// Initial peers with port 0: Fast DDS tries this many participant ids on each peer.
+constexpr std::uint32_t kPeerParticipantIds = 12;
+
+/// The deployment's discovery mode into the participant's QoS (see ParticipantOptions).
+void configure_discovery(const ParticipantOptions& options, fdds::DomainParticipantQos& qos) {
+  namespace rtps = eprosima::fastrtps::rtps;
+  auto& builtin = qos.wire_protocol().builtin;
+  if (options.discovery == ParticipantOptions::Discovery::kServer) {
+    const auto colon = options.discovery_server.rfind(':');
+    if (colon == std::string::npos) {
+      throw std::runtime_error("discovery server: expected IP:PORT, got \"" + options.discovery_server + "\"");
+    }
+    rtps::RemoteServerAttributes server;
+    server.ReadguidPrefix(kDiscoveryServerPrefix);
+    server.metatrafficUnicastLocatorList.push_back(
+        udp_locator(options.discovery_server.substr(0, colon),
+                    static_cast<std::uint32_t>(std::stoul(options.discovery_server.substr(colon + 1)))));
+    builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+    builtin.discovery_config.m_DiscoveryServers.push_back(server);
+  } else if (options.discovery == ParticipantOptions::Discovery::kPeers) {
+    // The well-known SPDP unicast ports of the domain (RTPS 9.6.1.1: PB + DG d + d1 + PG p)
+    // for the first participants of each peer: port 0 lets Fast DDS try
+    // maxInitialPeersRange participant ids there.
+    // Announcements go to them whether or not multicast reaches anyone (a network without it).
+    for (const std::string& peer : options.discovery_peers) {
+      builtin.initialPeersList.push_back(udp_locator(peer, 0));
+    }
+    builtin.avoid_builtin_multicast = true;
+  }
+}
 
 }  // namespace
 
@@ -208,6 +252,7 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
   namespace rtps = eprosima::fastdds::rtps;
   auto& transport = qos.transport();
   auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
+  if (options.discovery == ParticipantOptions::Discovery::kPeers) udp->maxInitialPeersRange = kPeerParticipantIds;
   udp->sendBufferSize = transport.send_socket_buffer_size;
   udp->receiveBufferSize = transport.listen_socket_buffer_size;
   udp->interfaceWhiteList = options.interfaces;
@@ -226,6 +271,7 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
     transport.user_transports.push_back(std::move(shm));
   }
 
+  configure_discovery(options, qos);
   if (options.security) authentication = std::make_unique<AuthenticationWatch>();
   participant = factory->create_participant(options.domain_id, qos, authentication.get(),
                                             fdds::StatusMask::none());

@@ -85,6 +85,14 @@ struct ParticipantOptions {
   /// With it on, data sharing is off on every endpoint (Fast DDS refuses it under
   /// protection): samples go as protected RTPS over SHM or UDP.
   std::optional<SecurityFiles> security;
+  /// Discovery: kMulticast (simple discovery, Fast DDS's default), kServer (a client of the
+  /// Fast DDS Discovery Server at discovery_server "IP:PORT", server id 0, the GUID prefix
+  /// `fastdds discovery -i 0` uses) or kPeers (simple discovery announced to the unicast
+  /// discovery_peers, each an IPv4 address, on the domain's well-known ports).
+  enum class Discovery { kMulticast, kServer, kPeers };
+  Discovery discovery = Discovery::kMulticast;
+  std::string discovery_server;
+  std::vector<std::string> discovery_peers;
 };
 
 class Participant {

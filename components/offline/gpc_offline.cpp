@@ -50,11 +50,19 @@ std::string deploy_json(const pgpc::LoopSetup& setup) {
   const auto path = [](const std::string& p) {
     return p.empty() ? std::string("null") : json_string(std::filesystem::absolute(p).lexically_normal().string());
   };
+  std::string peers;
+  for (const std::string& peer : d.discovery_peers) {
+    peers += (peers.empty() ? "" : ", ") + json_string(peer);
+  }
   std::ostringstream out;
   out << "{\n  \"name\": " << json_string(d.name) << ",\n  \"source\": " << path(d.source)
       << ",\n  \"Ts\": " << json_number(d.Ts) << ",\n  \"timing\": " << json_string(pgpc::to_string(d.timing))
       << ",\n  \"command_timeout\": " << json_number(d.command_timeout)
       << ",\n  \"domain_id\": " << d.domain_id << ",\n  \"transport\": " << json_string(d.transport)
+      << ",\n  \"discovery\": {\"mode\": " << json_string(d.discovery) << ", \"server\": "
+      << (d.discovery_server.empty() ? std::string("null") : json_string(d.discovery_server))
+      << ", \"external\": " << (d.discovery_server_external ? "true" : "false") << ", \"peers\": ["
+      << peers << "]}"
       << ",\n  \"security\": {\"enabled\": " << (d.security.enabled ? "true" : "false")
       << ", \"dir\": " << path(d.security.dir) << "}"
       << ",\n  \"qos_profiles\": " << path(d.qos_profiles) << ",\n  \"robot\": " << path(d.robot)

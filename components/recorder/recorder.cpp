@@ -44,6 +44,7 @@
 
 #include "dds/clock.hpp"
 #include "dds/node.hpp"
+#include "dds/status_readers.hpp"
 #include "mcap_recording.hpp"
 #include "loop_setup.hpp"
 #include "offline_loop.hpp"
@@ -75,8 +76,8 @@ void say(const char* format, ...) {
 
 /// Takes every sample of one topic into the table (when there is one) and into run.mcap (when
 /// it is recorded) until `done` (one thread per Reader).
-template <typename T>
-void collect(dds::Reader<T>& reader, SampleTable* table, McapRecording* mcap,
+template <typename T, typename R = dds::Reader<T>>
+void collect(R& reader, SampleTable* table, McapRecording* mcap,
              const std::atomic<bool>& done) {
   T sample = dds::make_sample<T>();
   const auto take_all = [&] {
@@ -146,8 +147,11 @@ int run_recorder(node::Node& node) {
   dds::Reader<DriveState> states(node.participant(), profile);
   dds::Reader<GeneralizedForce> forces(node.participant(), profile);
   dds::Reader<DriveCommand> commands(node.participant(), profile);
-  // pgpc/status for run.mcap (the node's own watcher keeps only the latest per component).
-  dds::Reader<ComponentStatus> statuses(node.participant());
+  // pgpc/status for run.mcap (the node's own watcher keeps only the latest per component): every
+  // component's, each through the partition of its name (status_readers.hpp), the recorder's too.
+  dds::StatusReaders statuses(node.participant(),
+                              std::vector<std::string>(node::kComponents.begin(),
+                                                       node::kComponents.end()));
   const std::unique_ptr<McapRecording> mcap = open_mcap(out_dir, node, setup);
   node.wait_for_peers(references, 1);
   node.wait_for_peers(states, 1);
@@ -157,11 +161,11 @@ int run_recorder(node::Node& node) {
 
   std::atomic<bool> done{false};
   std::thread threads[] = {
-      std::thread([&] { collect(references, &table, mcap.get(), done); }),
-      std::thread([&] { collect(states, &table, mcap.get(), done); }),
-      std::thread([&] { collect(forces, &table, mcap.get(), done); }),
-      std::thread([&] { collect(commands, &table, mcap.get(), done); }),
-      std::thread([&] { collect<ComponentStatus>(statuses, nullptr, mcap.get(), done); })};
+      std::thread([&] { collect<ReferenceWindow>(references, &table, mcap.get(), done); }),
+      std::thread([&] { collect<DriveState>(states, &table, mcap.get(), done); }),
+      std::thread([&] { collect<GeneralizedForce>(forces, &table, mcap.get(), done); }),
+      std::thread([&] { collect<DriveCommand>(commands, &table, mcap.get(), done); }),
+      std::thread([&] { collect<ComponentStatus, dds::StatusReaders>(statuses, nullptr, mcap.get(), done); })};
 
   // log.csv as it grows (the rows also stay in `log`, for the summary at the end).
   RunLog log;

@@ -10,12 +10,13 @@
 //                                           last = (j >= K - 1)
 //   out  pgpc/status       ComponentStatus
 //
-// On DriveState k it makes sure windows k and k+1 are published, so from the second sample on
+// On DriveState k it makes sure windows k and k+1 (up to K - 1) are published, so from the second sample on
 // the controller finds its window waiting. The horizon N is the controller's (its config file,
 // processes.gpc_controller.config).
 //
 //   trajectory_planner --deploy FILE [--config FILE] [--domain N] [--out DIR]
 
+#include <algorithm>
 #include <cstdint>
 
 #include "control/controller_config.hpp"
@@ -89,7 +90,9 @@ int run_planner(node::Node& node) {
       }
       node.running();
       if (next_window < k) next_window = k;  // realtime: a skipped sample needs no window
-      while (next_window <= k + 1 && !dds::stop_requested()) publish_window(next_window++);
+      // Windows up to K - 1 only: the last sample's window has last = true, none comes after.
+      const std::uint64_t upto = std::min(k + 1, K - 1);
+      while (next_window <= upto && !dds::stop_requested()) publish_window(next_window++);
       node.status().count_sample(k);
       next_state = k + 1;
     }

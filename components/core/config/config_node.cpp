@@ -250,6 +250,17 @@ ConfigNode ConfigNode::child(const std::string& key) const {
   return ConfigNode(v, file_, path_.empty() ? key : path_ + "." + key);
 }
 
+std::vector<std::string> ConfigNode::texts(const std::string& key) const {
+  const YAML::Node v = get(key);
+  if (!v.IsSequence()) fail(key, "expected a sequence");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!v[i].IsScalar()) fail(key + "[" + std::to_string(i) + "]", "expected a text");
+    out.push_back(v[i].as<std::string>());
+  }
+  return out;
+}
+
 std::vector<ConfigNode> ConfigNode::children(const std::string& key) const {
   const YAML::Node v = get(key);
   if (!v.IsSequence()) fail(key, "expected a sequence");

@@ -49,6 +49,8 @@ class ConfigNode {
   ConfigNode child(const std::string& key) const;
   /// Elements of a sequence child.
   std::vector<ConfigNode> children(const std::string& key) const;
+  /// A sequence of scalars, each as text.
+  std::vector<std::string> texts(const std::string& key) const;
 
   /// Throws ConfigError naming the first key present in the file but never read.
   void finish() const;

@@ -1,5 +1,7 @@
 #include "config/deploy_config.hpp"
 
+#include <arpa/inet.h>
+
 #include <filesystem>
 
 #include "config/config_node.hpp"
@@ -73,6 +75,40 @@ DeployConfig load_deploy_config(const std::string& file) {
     dds.fail("qos_profiles", e.what());
   }
   d.transport = dds.choice("transport", {"shm", "udp"}, "shm");
+  if (dds.has("discovery")) {
+    const ConfigNode disc = dds.child("discovery");
+    d.discovery = disc.choice("mode", {"multicast", "server", "peers"}, "multicast");
+    const auto ipv4 = [&](const std::string& key, const std::string& text) {
+      in_addr parsed{};
+      if (::inet_pton(AF_INET, text.c_str(), &parsed) != 1) {
+        disc.fail(key, "\"" + text + "\" is not an IPv4 address");
+      }
+    };
+    if (d.discovery == "server") {
+      d.discovery_server = disc.text("server");
+      const auto colon = d.discovery_server.rfind(':');
+      if (colon == std::string::npos) disc.fail("server", "expected IP:PORT, got \"" + d.discovery_server + "\"");
+      ipv4("server", d.discovery_server.substr(0, colon));
+      const std::string port = d.discovery_server.substr(colon + 1);
+      if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+          std::stoi(port) < 1 || std::stoi(port) > 65535) {
+        disc.fail("server", "the port must be 1..65535, got \"" + port + "\"");
+      }
+      d.discovery_server_external = disc.boolean("external", false);
+    } else if (d.discovery == "peers") {
+      if (!disc.has("peers")) disc.fail("peers", "missing: a list of 1 to 64 IPv4 addresses");
+      d.discovery_peers = disc.texts("peers");
+      if (d.discovery_peers.empty() || d.discovery_peers.size() > 64) {
+        disc.fail("peers", "expected a list of 1 to 64 IPv4 addresses");
+      }
+      for (const std::string& peer : d.discovery_peers) ipv4("peers", peer);
+    }
+    disc.finish();
+    if (d.discovery != "multicast" && d.transport != "udp") {
+      dds.fail("discovery", "server and peers are for deployments across hosts: they need "
+                            "transport: udp");
+    }
+  }
   dds.finish();
 
   if (root.has("security")) {
@@ -85,6 +121,11 @@ DeployConfig load_deploy_config(const std::string& file) {
                            .string();
     }
     s.finish();
+  }
+  if (d.discovery == "server" && d.security.enabled) {
+    root.fail("dds.discovery.mode", "server needs security: {enabled: false}: Fast DDS 2.9 has no "
+              "secure discovery server (it came in 2.10); a secure deployment across hosts uses "
+              "mode: peers");
   }
 
   const ConfigNode processes = root.child("processes");

@@ -5,6 +5,7 @@
 // the launcher, so a run is described in exactly one place.
 
 #include <string>
+#include <vector>
 
 #include "robot/model_error.hpp"
 
@@ -53,6 +54,14 @@ struct DeployConfig {
   std::string qos_profiles;         ///< Fast DDS XML profiles file
   std::string transport = "shm";    ///< shm (shared memory + UDP loopback) or udp (UDP only)
   SecurityConfig security;
+  /// How participants find each other (dds.discovery): multicast (Fast DDS's simple discovery),
+  /// server (a Fast DDS Discovery Server at discovery_server "IP:PORT", which the launcher
+  /// starts unless discovery_server_external) or peers (simple discovery to static unicast
+  /// locators, discovery_peers "IP" each, no multicast needed).
+  std::string discovery = "multicast";
+  std::string discovery_server;              ///< "IP:PORT" (server)
+  bool discovery_server_external = false;    ///< server: one already runs there
+  std::vector<std::string> discovery_peers;  ///< IPv4 addresses (peers)
   // Processes and their configs.
   std::string trajectory;           ///< trajectory_planner config
   std::string controller;           ///< gpc_controller config

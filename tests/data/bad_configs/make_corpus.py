@@ -69,6 +69,18 @@ case("deploy_domain_too_large", {}, replace(D, "domain_id: 42", "domain_id: 999"
 case("deploy_command_timeout_negative", {}, replace(D, "command_timeout: 0.05", "command_timeout: -1"),
      "deploy.yaml", "command_timeout", "")
 case("deploy_unknown_key", {}, D + "colour: blue\n", "deploy.yaml", "colour", "")
+case("deploy_discovery_server_with_security", {},
+     replace(D, "  transport: shm\n", "  transport: udp\n  discovery: {mode: server, server: '127.0.0.1:11811'}\n"),
+     "deploy.yaml", "mode", "secure discovery server")
+case("deploy_discovery_server_over_shm", {},
+     replace(D, "  transport: shm\n", "  transport: shm\n  discovery: {mode: server, server: '127.0.0.1:11811'}\n")
+     + "security: {enabled: false}\n", "deploy.yaml", "discovery", "transport: udp")
+case("deploy_discovery_peer_not_ipv4", {},
+     replace(D, "  transport: shm\n", "  transport: udp\n  discovery: {mode: peers, peers: [robot-pc]}\n"),
+     "deploy.yaml", "peers", "IPv4")
+case("deploy_discovery_server_port_zero", {},
+     replace(D, "  transport: shm\n", "  transport: udp\n  discovery: {mode: server, server: '127.0.0.1:0'}\n")
+     + "security: {enabled: false}\n", "deploy.yaml", "server", "port")
 case("deploy_two_documents", {}, D + "---\nname: second\n", "deploy.yaml", "", "document")
 case("deploy_plant_component_unknown", {}, replace(D, "component: plant_simulator", "component: teleporter"),
      "deploy.yaml", "component", "")

@@ -78,6 +78,16 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
     << "  domain_id: " << domain << "\n"
     << "  qos_profiles: " << quoted(d.qos_profiles) << "\n"
     << "  transport: " << d.transport << "\n";
+  if (d.discovery == "server") {
+    y << "  discovery: {mode: server, server: " << quoted(d.discovery_server)
+      << ", external: " << (d.discovery_server_external ? "true" : "false") << "}\n";
+  } else if (d.discovery == "peers") {
+    y << "  discovery: {mode: peers, peers: [";
+    for (std::size_t i = 0; i < d.discovery_peers.size(); ++i) {
+      y << (i ? ", " : "") << quoted(d.discovery_peers[i]);
+    }
+    y << "]}\n";
+  }
   if (d.security.enabled) {
     ensure_security_files(d.security.dir);
     y << "security: {dir: " << quoted(d.security.dir) << "}\n";

@@ -19,15 +19,15 @@
       </rtps>
     </participant>
 
-    <!-- pgpc/drive_state: sample-bound; the newest sample replaces an unsent one. -->
+    <!-- pgpc/drive_state: sample-bound; 16 kept for a reader that lags (the recorder, QOS.md). -->
     <data_writer profile_name="pgpc_drive_state_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples>
+          <max_samples>16</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>4</max_samples_per_instance>
-          <allocated_samples>4</allocated_samples>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -70,15 +70,15 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
-    <!-- pgpc/generalized_force: sample-bound; the newest sample replaces an unsent one. -->
+    <!-- pgpc/generalized_force: sample-bound; 16 kept for a reader that lags (QOS.md). -->
     <data_writer profile_name="pgpc_generalized_force_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples>
+          <max_samples>16</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>4</max_samples_per_instance>
-          <allocated_samples>4</allocated_samples>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -121,15 +121,15 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
-    <!-- pgpc/drive_command: sample-bound; the newest sample replaces an unsent one. -->
+    <!-- pgpc/drive_command: sample-bound; 16 kept for a reader that lags (QOS.md). -->
     <data_writer profile_name="pgpc_drive_command_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples>
+          <max_samples>16</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>4</max_samples_per_instance>
-          <allocated_samples>4</allocated_samples>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -150,15 +150,17 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
 
-    <!-- pgpc/drive_command: the consumer sees the newest unread sample, never a stale one. -->
+    <!-- pgpc/drive_command: KEEP_ALL, up to 8 unread: no later sample (a junk one, a duplicate)
+         can displace the genuine command of a sample before the plant or bridge takes it; the
+         consumer takes them all and keeps the first valid one for its sample (QOS.md). -->
     <data_reader profile_name="pgpc_drive_command_reader">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>4</max_samples>
+          <max_samples>8</max_samples>
           <max_instances>1</max_instances>
-          <max_samples_per_instance>4</max_samples_per_instance>
-          <allocated_samples>4</allocated_samples>
+          <max_samples_per_instance>8</max_samples_per_instance>
+          <allocated_samples>8</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -201,5 +203,4 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
 
-    <!-- pgpc/reference, realtime: a few windows of slack for scheduling jitter. -->
-    <data_reader profile_name="pgpc_refer
+    <!-- pgpc/reference, real
