@@ -21,6 +21,12 @@ priority, LimitMEMLOCK (the processes lock what they need, not everything), and 
 --cpu-affinity is given. Results go to --results (default /var/lib/pgpc/<name>): the recorder's
 log.csv and summary.json, and each process's stats file.
 
+With dds.discovery.mode: server (and not external: true) a service runs the Fast DDS Discovery
+Server (`fastdds discovery -i 0 -l IP -p PORT`), started before every process and stopped after
+them. With DDS Security on, the deployment's security files are made or renewed here
+(deploy/security/make_security on security.dir), as the launcher does before each run; run
+install-units again to renew them before they expire.
+
 The deploy file is read by the C++ loader (gpc_offline --print-deploy): the units name the
 same resolved files every process reads.
 """
@@ -94,16 +100,32 @@ def main():
     target = f"pgpc-{name}.target"
     common = ["--deploy", deploy_file, "--domain", str(d["domain_id"]), "--out", results]
     units = {}
+    first = []  # what every process starts after (and stops before)
+    discovery = d["discovery"]
+    if discovery["mode"] == "server" and not discovery["external"]:
+        address, _, port = discovery["server"].rpartition(":")
+        server = unit_name(name, "discovery_server")
+        units[server] = service(d, "discovery_server",
+                                ["/usr/bin/fastdds", "discovery", "-i", "0", "-l", address, "-p", port],
+                                results, None, args.user, [], target)
+        first.append(server)
+    if d["security"]["enabled"]:
+        r = subprocess.run([os.path.join(ROOT, "deploy", "security", "make_security"),
+                            d["security"]["dir"]], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                           text=True)
+        if r.returncode != 0:
+            raise SystemExit(f"install-units: deploy/security/make_security {d['security']['dir']} "
+                             f"failed:\n{r.stdout}")
     clients = [unit_name(name, c) for c in CLIENTS]
     for c in CLIENTS:
         units[unit_name(name, c)] = service(d, c, [os.path.join(bin_dir, c)] + common, results,
-                                            args.cpu_affinity, args.user, [], target)
-    plant_after = list(clients)
+                                            args.cpu_affinity, args.user, first, target)
+    plant_after = first + list(clients)
     if d.get("stand_in_component"):
         s = d["stand_in_component"]
         units[unit_name(name, s)] = service(
             d, s, [os.path.join(bin_dir, s), "--deploy", deploy_file, "--config", d["stand_in_config"],
-                   "--out", results], results, args.cpu_affinity, args.user, [], target)
+                   "--out", results], results, args.cpu_affinity, args.user, first, target)
         plant_after.append(unit_name(name, s))
     plant = d["plant_component"]
     units[unit_name(name, plant)] = service(d, plant, [os.path.join(bin_dir, plant)] + common,

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""The systemd units of deploy/run install-units (deploy/units.py), for the sim and the hardware
-deployments: `systemd-analyze verify` accepts them, and their content matches the deploy file
+"""The systemd units of deploy/run install-units (deploy/units.py), for the sim, the hardware and
+the discovery-server deployments: `systemd-analyze verify` accepts them, and their content matches the deploy file
 (one service per process with the deploy file's arguments, the target binding every service,
 nothing restarting on its own, the clock owner started last so that it stops first).
 
@@ -39,7 +39,9 @@ def check(deploy_file, bin_dir, failures):
                        check=True, stdout=subprocess.DEVNULL)
         name = d["name"]
         units = sorted(os.listdir(prefix))
-        processes = CLIENTS + [d["plant_component"]] + ([d["stand_in_component"]] if d["stand_in_component"] else [])
+        server = d["discovery"]["mode"] == "server" and not d["discovery"]["external"]
+        processes = CLIENTS + [d["plant_component"]] + ([d["stand_in_component"]] if d["stand_in_component"] else []) \
+            + (["discovery_server"] if server else [])
         expected = sorted([f"pgpc-{name}-{p.replace('_', '-')}.service" for p in processes] + [f"pgpc-{name}.target"])
 
         def fail(text):
@@ -63,8 +65,16 @@ def check(deploy_file, bin_dir, failures):
             if u.get("Restart") != ["no"]:
                 fail(f"{unit}: Restart {u.get('Restart')} (a restart is an operator's act)")
             argv = u.get("ExecStart", [""])[0].split()
+            if p == "discovery_server":
+                address, _, port = d["discovery"]["server"].rpartition(":")
+                want = ["/usr/bin/fastdds", "discovery", "-i", "0", "-l", address, "-p", port]
+                if argv != want:
+                    fail(f"{unit}: runs {argv}, expected {want}")
+                continue
             if argv[0] != os.path.join(bin_dir, p):
                 fail(f"{unit}: runs {argv[0]}")
+            if server and f"pgpc-{name}-discovery-server.service" not in " ".join(u.get("After", [])).split():
+                fail(f"{unit}: does not start after the discovery server")
             if p == d.get("stand_in_component"):
                 want = ["--deploy", deploy_file, "--config", d["stand_in_config"], "--out", results]
             else:
@@ -91,11 +101,13 @@ def main():
         print("units_test: systemd-analyze not found (apt-get install systemd)", file=sys.stderr)
         return 1
     failures = []
-    for deploy in ("deploy/sim.yaml", "deploy/hardware.yaml"):
+    deploys = ("deploy/sim.yaml", "deploy/hardware.yaml", "deploy/hosts_server.yaml")
+    for deploy in deploys:
         check(os.path.join(ROOT, deploy), bin_dir, failures)
     for f in failures:
         print("units_test: FAILED: " + f, file=sys.stderr)
-    print(f"units_test: {2 - len({f.split(':')[0] for f in failures})} of 2 deployments' units verified")
+    print(f"units_test: {len(deploys) - len({f.split(':')[0] for f in failures})} of {len(deploys)} "
+          "deployments' units verified")
     return 1 if failures else 0
 
 
