@@ -1,5 +1,8 @@
 # Core: pure C++ and Eigen, no DDS, no I/O in the per-sample path.
 add_subdirectory(core)
+# What every process of a run shares, no DDS: set-up from the deploy file, the run log and
+# summary, run info, percentiles and the stats files.
+add_subdirectory(run)
 # The whole loop in one process, no DDS: the reference for the distributed system.
 add_subdirectory(offline)
 # The drive link (no DDS): the wire protocol library and the drive emulator process.

@@ -511,7 +511,7 @@ def fig_tracking_error(run):
     return fig, cap + "."
 
 
-# As summary.json counts them (components/offline/run_log.hpp kSignChangeDeadband): a change
+# As summary.json counts them (components/run/run_log.hpp kSignChangeDeadband): a change
 # counts only where both torques exceed this share of the drive's peak |tau|.
 SIGN_CHANGE_DEADBAND = 1e-4
 

@@ -74,7 +74,8 @@ target_compile_definitions(pgpc_dds PRIVATE HAVE_SECURITY=1)
 pgpc_warnings(pgpc_dds)
 
 # pgpc_node: what every component executable shares (command line, start-up handshake, the
-# READY wait, pgpc/status watching, stats file), so that each main() is short glue.
+# READY wait, pgpc/status watching, stats file), so that each main() is short glue. The stats
+# file and its percentiles are pgpc_run's.
 add_library(pgpc_node STATIC node.cpp)
-target_link_libraries(pgpc_node PUBLIC pgpc_dds pgpc_core PRIVATE Threads::Threads)
+target_link_libraries(pgpc_node PUBLIC pgpc_dds pgpc_core pgpc_run PRIVATE Threads::Threads)
 pgpc_warnings(pgpc_node)

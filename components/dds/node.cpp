@@ -105,20 +105,6 @@ bool is_clock_client(std::string_view name) noexcept {
   return std::find(kClockClients.begin(), kClockClients.end(), name) != kClockClients.end();
 }
 
-Percentiles percentiles(std::vector<double> values) {
-  Percentiles p;
-  if (values.empty()) return p;
-  std::sort(values.begin(), values.end());
-  const auto at = [&](double q) {
-    const auto i = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1) + 0.5);
-    return values[std::min(i, values.size() - 1)];
-  };
-  p.p50 = at(0.5);
-  p.p99 = at(0.99);
-  p.max = values.back();
-  return p;
-}
-
 // ---------------------------------------------------------------------------------------------
 
 int run(const Component& component, int argc, char** argv,
@@ -538,51 +524,47 @@ void Node::check_peer(std::size_t matched, const char* topic) {
 
 // --- Stats -----------------------------------------------------------------------------------
 
-void Node::stat(const std::string& key, double value) { stats_.emplace_back(key, json_number(value)); }
+void Node::stat(const std::string& key, double value) { stats_.add(key, value); }
 
-void Node::stat(const std::string& key, const Percentiles& p) {
-  stats_.emplace_back(key, "{\"p50_us\": " + json_number(p.p50) + ", \"p99_us\": " +
-                               json_number(p.p99) + ", \"max_us\": " + json_number(p.max) + "}");
-}
+void Node::stat(const std::string& key, const Percentiles& p) { stats_.add(key, p); }
 
 void Node::write_stats(int exit_code) const {
   if (command_line_.out_dir.empty()) return;
   std::filesystem::create_directories(command_line_.out_dir);
   const std::string path = command_line_.out_dir + "/" + component_.name + ".json";
-  std::ostringstream out;
   const ComponentState state = status_ ? status_->state() : STATE_STOPPED;
   std::string fault;
   {
     std::lock_guard<std::mutex> lock(own_mutex_);
     if (state == STATE_FAULT) fault = own_fault_;
   }
-  out << "{\n"
-      << "  \"name\": " << json_string(component_.name) << ",\n"
-      << "  \"exit_code\": " << exit_code << ",\n"
-      << "  \"state\": " << json_string(state == STATE_FAULT ? "FAULT" : "STOPPED") << ",\n"
-      << "  \"fault\": " << json_string(fault) << ",\n"
-      << "  \"timing\": " << json_string(to_string(deploy_.timing)) << ",\n"
-      << "  \"samples\": " << (status_ ? status_->samples() : 0) << ",\n"
-      << "  \"dropped\": " << (status_ ? status_->dropped() : 0) << ",\n"
-      << "  \"deadline_misses\": " << (status_ ? status_->deadline_misses() : 0);
-  for (const auto& [key, value] : stats_) out << ",\n  " << json_string(key) << ": " << value;
-  if (status_reader_) out << ",\n  \"status_impostors\": " << status_reader_->impostors();
+  const auto count = [](std::uint64_t n) { return std::to_string(n); };
+  StatsJson out;
+  out.add_string("name", component_.name);
+  out.add_json("exit_code", std::to_string(exit_code));
+  out.add_string("state", state == STATE_FAULT ? "FAULT" : "STOPPED");
+  out.add_string("fault", fault);
+  out.add_string("timing", to_string(deploy_.timing));
+  out.add_json("samples", count(status_ ? status_->samples() : 0));
+  out.add_json("dropped", count(status_ ? status_->dropped() : 0));
+  out.add_json("deadline_misses", count(status_ ? status_->deadline_misses() : 0));
+  out.append(stats_);
+  if (status_reader_) out.add_json("status_impostors", count(status_reader_->impostors()));
   if (participant_) {
     // The UDP datagrams the RTPS validator passed on and dropped (by reason, the non-zero ones).
     const dds::RtpsCounts rtps = participant_->rtps_counts();
-    out << ",\n  \"rtps_datagrams\": {\"accepted\": " << rtps.accepted()
-        << ", \"dropped\": " << rtps.dropped() << ", \"dropped_by_reason\": {";
-    const char* separator = "";
+    std::string by_reason;
     for (std::size_t i = 1; i < dds::kRtpsVerdictCount; ++i) {
       if (rtps.by_verdict[i] == 0) continue;
-      out << separator << json_string(dds::to_string(static_cast<dds::RtpsVerdict>(i))) << ": "
-          << rtps.by_verdict[i];
-      separator = ", ";
+      by_reason += (by_reason.empty() ? "" : ", ") +
+                   json_string(dds::to_string(static_cast<dds::RtpsVerdict>(i))) + ": " +
+                   count(rtps.by_verdict[i]);
     }
-    out << "}}";
+    out.add_json("rtps_datagrams", "{\"accepted\": " + count(rtps.accepted()) + ", \"dropped\": " +
+                                       count(rtps.dropped()) + ", \"dropped_by_reason\": {" +
+                                       by_reason + "}}");
   }
-  out << "\n}\n";
-  write_file_atomically(path, out.str());
+  out.write(path);
 }
 
 }  // namespace pgpc::node

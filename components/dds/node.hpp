@@ -58,6 +58,8 @@
 #include "dds/status_readers.hpp"
 #include "dds/topics.hpp"
 #include "dds/writer.hpp"
+#include "run/percentiles.hpp"
+#include "run/stats_json.hpp"
 
 namespace pgpc::node {
 
@@ -127,12 +129,6 @@ struct StatusView {
   std::uint64_t last_sample = 0;
   std::string fault;
 };
-
-/// p50 / p99 / max of a set of values (nearest rank); zeros when empty.
-struct Percentiles {
-  double p50 = 0.0, p99 = 0.0, max = 0.0;
-};
-Percentiles percentiles(std::vector<double> values);
 
 class Node;
 
@@ -302,7 +298,7 @@ class Node {
   std::int64_t peer_lost_since_ns_ = 0;
   bool running_ = false;
 
-  std::vector<std::pair<std::string, std::string>> stats_;  // key, JSON value
+  StatsJson stats_;  ///< what the component added with stat(), in its order
 };
 
 }  // namespace pgpc::node

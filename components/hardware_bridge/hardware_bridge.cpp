@@ -42,7 +42,7 @@
 #include "loop/node_ports.hpp"
 #include "loop/protocol_drives.hpp"
 #include "loop/sample_clock_loop.hpp"
-#include "loop_setup.hpp"
+#include "run/run_setup.hpp"
 
 namespace pgpc {
 namespace {
@@ -83,7 +83,7 @@ std::string drive_states(const loop::ProtocolDrives& drives) {
 }
 
 int run_bridge(node::Node& node) {
-  const LoopSetup setup = load_loop_setup(node.deploy().source);
+  const RunSetup setup = make_run_setup(node.deploy());
   if (node.lockstep()) {
     throw ConfigError(setup.deploy.source +
                       ": timing: lockstep: the hardware bridge runs the real drives in real "

@@ -53,12 +53,12 @@ void report(node::Node& node, const SampleClockLoop& loop, const NodePorts& port
             const char* step_key, const char* overrun_key) {
   const LoopStats& s = loop.stats();
   const bool realtime = !loop.config().lockstep;
-  node.stat("loop_latency", node::percentiles(s.latency_us));
+  node.stat("loop_latency", percentiles(s.latency_us));
   node.stat("commands", static_cast<double>(s.commands));
   if (realtime) {
-    node.stat("wake_late", node::percentiles(s.wake_late_us));
-    node.stat("state_publish", node::percentiles(s.publish_us));
-    node.stat(step_key, node::percentiles(s.step_us));
+    node.stat("wake_late", percentiles(s.wake_late_us));
+    node.stat("state_publish", percentiles(s.publish_us));
+    node.stat(step_key, percentiles(s.step_us));
   }
   node.stat("stale_commands", static_cast<double>(ports.stale()));
   node.stat("invalid_commands", static_cast<double>(ports.invalid()));

@@ -1,9 +1,10 @@
-# pgpc_loop: run-time set-up from a deployment file, the run log and the offline loop.
-add_library(pgpc_loop STATIC loop_setup.cpp run_log.cpp offline_loop.cpp)
-target_include_directories(pgpc_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pgpc_loop PUBLIC pgpc_core)
-pgpc_warnings(pgpc_loop)
+# pgpc_offline: the whole closed loop in one process, in lockstep, no DDS (over pgpc_run's
+# set-up and run log), and gpc_offline, its command line.
+add_library(pgpc_offline STATIC offline_loop.cpp)
+target_include_directories(pgpc_offline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pgpc_offline PUBLIC pgpc_run pgpc_core)
+pgpc_warnings(pgpc_offline)
 
 add_executable(gpc_offline gpc_offline.cpp)
-target_link_libraries(gpc_offline PRIVATE pgpc_loop)
+target_link_libraries(gpc_offline PRIVATE pgpc_offline)
 pgpc_warnings(gpc_offline)

@@ -22,6 +22,8 @@
 #include "config/atomic_file.hpp"
 #include "config/json_text.hpp"
 #include "offline_loop.hpp"
+#include "run/percentiles.hpp"
+#include "run/stats_json.hpp"
 
 namespace {
 
@@ -43,7 +45,7 @@ constexpr const char* kUsage =
     "                 exit 3 with the file, key and reason when anything is wrong\n";
 
 /// The resolved deployment, one JSON object (deploy/launch reads it).
-std::string deploy_json(const pgpc::LoopSetup& setup) {
+std::string deploy_json(const pgpc::RunSetup& setup) {
   using pgpc::json_number;
   using pgpc::json_string;
   const pgpc::DeployConfig& d = setup.deploy;
@@ -68,7 +70,7 @@ std::string deploy_json(const pgpc::LoopSetup& setup) {
       << ",\n  \"qos_profiles\": " << path(d.qos_profiles) << ",\n  \"robot\": " << path(d.robot)
       << ",\n  \"trajectory\": " << path(d.trajectory) << ",\n  \"controller\": " << path(d.controller)
       << ",\n  \"allocator\": " << path(d.allocator)
-      << ",\n  \"plant_component\": " << json_string(d.plant_component)
+      << ",\n  \"plant_component\": " << json_string(pgpc::to_string(d.plant_component))
       << ",\n  \"plant\": " << path(d.plant) << ",\n  \"plant_robot\": " << path(d.plant_robot)
       << ",\n  \"stand_in_component\": "
       << (d.stand_in_component.empty() ? std::string("null") : json_string(d.stand_in_component))
@@ -80,26 +82,14 @@ std::string deploy_json(const pgpc::LoopSetup& setup) {
   return out.str();
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const auto i = static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5);
-  return v[std::min(i, v.size() - 1)];
-}
+using pgpc::percentile;
 
 void write_timing(const std::string& path, const pgpc::LoopResult& r) {
-  std::ostringstream out;
-  const auto line = [&](const char* name, const std::vector<double>& v, bool last) {
-    out << "  \"" << name << "\": {\"p50_us\": " << percentile(v, 0.5)
-        << ", \"p99_us\": " << percentile(v, 0.99)
-        << ", \"max_us\": " << percentile(v, 1.0) << "}" << (last ? "\n" : ",\n");
-  };
-  out << "{\n";
-  line("controller_step", r.controller_step_us, false);
-  line("allocator_step", r.allocator_step_us, false);
-  line("plant_step", r.plant_step_us, true);
-  out << "}\n";
-  pgpc::write_file_atomically(path, out.str());
+  pgpc::StatsJson timing;
+  timing.add("controller_step", pgpc::percentiles(r.controller_step_us));
+  timing.add("allocator_step", pgpc::percentiles(r.allocator_step_us));
+  timing.add("plant_step", pgpc::percentiles(r.plant_step_us));
+  timing.write(path);
 }
 
 /// What only the single-process loop can measure (it has the plant and the trajectory): kept
@@ -179,7 +169,7 @@ int main(int argc, char** argv) {
   }
   if (print_deploy && !deploy.empty()) {
     try {
-      std::fputs(deploy_json(pgpc::load_loop_setup(deploy)).c_str(), stdout);
+      std::fputs(deploy_json(pgpc::load_run_setup(deploy)).c_str(), stdout);
       return 0;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "[gpc_offline] %s\n", e.what());
@@ -191,7 +181,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const pgpc::LoopSetup setup = pgpc::load_loop_setup(deploy);
+    const pgpc::RunSetup setup = pgpc::load_run_setup(deploy);
     if (!setup.deploy.supervision.following_error) {
       std::fprintf(stderr,
                    "[gpc_offline] WARNING: %s: following_error.enabled: false: a lost path will "

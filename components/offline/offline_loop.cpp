@@ -9,39 +9,13 @@
 
 namespace pgpc {
 
-RunInfo run_info(const LoopSetup& s) {
-  RunInfo info;
-  info.robot = s.model->description().name;
-  info.trajectory = s.trajectory->name();
-  info.controller = s.controller.name;
-  // Behind a hardware bridge the plant is the robot's drives (or their stand-in), no profile.
-  info.plant = s.deploy.plant_component == "hardware_bridge"
-                   ? (s.deploy.stand_in_component.empty() ? std::string("hardware_bridge")
-                                                          : "hardware_bridge+" +
-                                                                s.deploy.stand_in_component)
-                   : std::string(to_string(s.plant.profile));
-  if (s.deploy.model_error.any() || !s.deploy.plant_robot.empty()) {
-    info.plant += " on " + s.plant_model->description().name;
-  }
-  info.solver = to_string(s.controller.gpc.law.solver);
-  info.criterion = to_string(s.controller.gpc.criterion);
-  info.observer = s.controller.gpc.observer.enabled;
-  info.design = to_string(s.controller.gpc.design);
-  info.timing = to_string(s.deploy.timing);
-  info.horizon = s.controller.gpc.law.horizon;
-  info.lambda = s.controller.gpc.law.lambda;
-  info.smoothing = s.controller.gpc.law.smoothing;
-  info.Ts = s.deploy.Ts;
-  info.antibacklash = s.allocator.allocation.antibacklash;
-  return info;
-}
-
-OfflineLoop::OfflineLoop(const LoopSetup& setup, bool compare_laws)
+OfflineLoop::OfflineLoop(const RunSetup& setup, bool compare_laws)
     : setup_(setup), compare_laws_(compare_laws) {
-  if (setup.deploy.plant_component != "plant_simulator") {
+  if (setup.deploy.plant_component != PlantComponent::kPlantSimulator) {
     throw ConfigError(setup.deploy.source + ": processes.plant.component: the offline loop simulates "
                       "the robot; it needs a plant_simulator entry, got " +
-                      setup.deploy.plant_component + " (run that deployment with deploy/launch)");
+                      to_string(setup.deploy.plant_component) +
+                      " (run that deployment with deploy/launch)");
   }
   const RobotModel& model = *setup.model;
   const Eigen::VectorXd x0 = setup.trajectory->pose(0);

@@ -9,8 +9,8 @@
 #include "control/allocation_stage.hpp"
 #include "control/supervision.hpp"
 #include "control/path_controller.hpp"
-#include "loop_setup.hpp"
-#include "run_log.hpp"
+#include "run/run_log.hpp"
+#include "run/run_setup.hpp"
 #include "sim/plant_simulator.hpp"
 
 namespace pgpc {
@@ -41,17 +41,15 @@ struct LoopResult {
   } laws;
 };
 
-RunInfo run_info(const LoopSetup& setup);
-
 class OfflineLoop {
  public:
   /// compare_laws: also solve every sample's problem with both laws (diagnostic; slow).
-  explicit OfflineLoop(const LoopSetup& setup, bool compare_laws = false);
+  explicit OfflineLoop(const RunSetup& setup, bool compare_laws = false);
   /// progress(k, K, max error so far) every 100 samples, if given.
   LoopResult run(const std::function<void(long long, long long, double)>& progress = {});
 
  private:
-  const LoopSetup& setup_;
+  const RunSetup& setup_;
   PathController controller_;
   AllocationStage allocation_;
   PlantSimulator plant_;

@@ -31,7 +31,7 @@
 #include "loop/node_ports.hpp"
 #include "loop/sample_clock_loop.hpp"
 #include "loop/simulated_drives.hpp"
-#include "loop_setup.hpp"
+#include "run/run_setup.hpp"
 #include "sim/plant_config.hpp"
 
 namespace pgpc {
@@ -40,7 +40,7 @@ namespace {
 constexpr const char* kName = "plant_simulator";
 
 int run_plant(node::Node& node) {
-  LoopSetup setup = load_loop_setup(node.deploy().source);
+  RunSetup setup = make_run_setup(node.deploy());
   if (!node.command_line().config_file.empty()) {
     setup.plant = load_plant_config(node.command_line().config_file);
   }

@@ -46,8 +46,8 @@
 #include "dds/node.hpp"
 #include "dds/status_readers.hpp"
 #include "mcap_recording.hpp"
-#include "loop_setup.hpp"
-#include "offline_loop.hpp"
+#include "run/run_info.hpp"
+#include "run/run_setup.hpp"
 #include "sample_table.hpp"
 
 namespace pgpc {
@@ -100,13 +100,13 @@ void collect(R& reader, SampleTable* table, McapRecording* mcap,
 
 /// run.mcap.part opened, or nothing (logged) if it cannot be: log.csv is the run's record.
 std::unique_ptr<McapRecording> open_mcap(const std::string& out_dir, const node::Node& node,
-                                         const LoopSetup& setup) {
+                                         const RunSetup& setup) {
   try {
     McapRecording::Metadata run;
     run["deploy_file"] = node.deploy().source;
     run["deploy_name"] = node.deploy().name;
     run["domain"] = std::to_string(node.domain());
-    run["timing"] = setup.deploy.timing == TimingMode::kLockstep ? "lockstep" : "realtime";
+    run["timing"] = to_string(setup.deploy.timing);
     run["Ts_s"] = std::to_string(setup.deploy.Ts);
     run["samples_planned"] = std::to_string(setup.trajectory->sample_count());
     return std::make_unique<McapRecording>(out_dir, kMcapQueueSlots, run);
@@ -122,7 +122,7 @@ int run_recorder(node::Node& node) {
     dds::log_error("--out DIR is required (where log.csv and summary.json go)");
     return node::kExitUsage;
   }
-  const LoopSetup setup = load_loop_setup(node.deploy().source);
+  const RunSetup setup = make_run_setup(node.deploy());
   std::filesystem::create_directories(out_dir);
   const auto K = static_cast<std::uint64_t>(setup.trajectory->sample_count());
   SampleTable table(setup.model->dof(), setup.model->arm_count(), K);

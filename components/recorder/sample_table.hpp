@@ -26,7 +26,7 @@
 #include <Eigen/Core>
 
 #include "dds/topics.hpp"
-#include "run_log.hpp"
+#include "run/run_log.hpp"
 
 namespace pgpc {
 

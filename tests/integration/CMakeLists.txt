@@ -6,7 +6,7 @@ find_package(Threads REQUIRED)
 # integration tests use other ranges.
 file(GLOB PGPC_DDS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds_*_test.cpp)
 add_executable(pgpc_dds_tests ${PGPC_DDS_TESTS})
-target_link_libraries(pgpc_dds_tests PRIVATE pgpc_dds pgpc_loop pgpc_test_support GTest::gtest
+target_link_libraries(pgpc_dds_tests PRIVATE pgpc_dds pgpc_run pgpc_test_support GTest::gtest
                       GTest::gmock GTest::gtest_main)
 # The recorder's table and the controller's reference ring, tested on their own.
 target_sources(pgpc_dds_tests PRIVATE ${PROJECT_SOURCE_DIR}/components/recorder/sample_table.cpp)
@@ -35,7 +35,7 @@ add_library(pgpc_process_test_support STATIC
 # tests/support for rtps_builder.hpp (header only; not the malloc counter's library).
 target_include_directories(pgpc_process_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support
                            ${PROJECT_SOURCE_DIR}/tests/support)
-target_link_libraries(pgpc_process_test_support PUBLIC pgpc_loop pgpc_rtps_validator yaml-cpp
+target_link_libraries(pgpc_process_test_support PUBLIC pgpc_run pgpc_rtps_validator yaml-cpp
                       GTest::gtest Threads::Threads)
 target_compile_definitions(pgpc_process_test_support PRIVATE
   PGPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PGPC_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")

@@ -23,7 +23,7 @@
 #include "child_process.hpp"
 #include "dds/clock.hpp"
 #include "run_files.hpp"
-#include "run_log.hpp"
+#include "run/run_log.hpp"
 #include "system_run.hpp"
 
 namespace pgpc::it {

@@ -53,7 +53,7 @@
 #include "log_compare.hpp"
 #include "rtps_attack.hpp"
 #include "run_files.hpp"
-#include "run_log.hpp"
+#include "run/run_log.hpp"
 #include "system_run.hpp"
 
 namespace pgpc::it {

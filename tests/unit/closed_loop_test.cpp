@@ -38,7 +38,7 @@ std::string write_deploy(const std::string& name, std::map<std::string, std::str
 }
 
 LoopResult run(const std::string& deploy_file) {
-  const LoopSetup setup = load_loop_setup(deploy_file);
+  const RunSetup setup = load_run_setup(deploy_file);
   OfflineLoop loop(setup);
   return loop.run();
 }
@@ -63,7 +63,7 @@ TEST(ClosedLoop, SmoothingGivesALargerErrorAndASmallerTorqueIncrement) {
 
 TEST(ClosedLoop, AntibacklashKeepsEveryDriveSignAlongTheWholeTrajectory) {
   const LoopResult r = run(write_deploy("fig3b", {{"controller", "fig3b"}}));
-  const LoopSetup setup = load_loop_setup(write_deploy("fig3b_cfg", {{"controller", "fig3b"}}));
+  const RunSetup setup = load_run_setup(write_deploy("fig3b_cfg", {{"controller", "fig3b"}}));
   const auto& s = setup.allocator.allocation;
   EXPECT_EQ(r.summary.torque_sign_changes, 0);
   EXPECT_EQ(r.summary.allocation_not_ok, 0);
@@ -76,7 +76,7 @@ TEST(ClosedLoop, AntibacklashKeepsEveryDriveSignAlongTheWholeTrajectory) {
 }
 
 TEST(ClosedLoop, AllocatedTorquesReproduceTheGeneralizedForce) {
-  const LoopSetup setup = load_loop_setup(write_deploy("fm_check", {{"controller", "fig3b"}}));
+  const RunSetup setup = load_run_setup(write_deploy("fm_check", {{"controller", "fig3b"}}));
   OfflineLoop loop(setup);
   const LoopResult r = loop.run();
   const RobotModel& model = *setup.model;
@@ -153,7 +153,7 @@ TEST(Supervision, APathBeyondTheTorqueLimitsFaultsOnItsFollowingError) {
                          "  - {type: line, to: [0.25, 0.0, 0.0], duration: 0.267}\n"
                          "  - {type: line, to: [0.0, 0.0, 0.0], duration: 0.267}\n"
                          "  - {type: dwell, duration: 0.2}\n";
-  LoopSetup setup = load_loop_setup(write_deploy("fast", {}));
+  RunSetup setup = load_run_setup(write_deploy("fast", {}));
   setup.trajectory = std::make_unique<Trajectory>(Trajectory::plan(
       load_trajectory_config(traj, 3), *setup.model, setup.deploy.Ts));
   const LoopResult r = OfflineLoop(setup).run();
@@ -179,7 +179,7 @@ TEST(Supervision, APathBeyondTheTorqueLimitsFaultsOnItsFollowingError) {
 
 TEST(Supervision, AFrozenEncoderFaultsTheRunNamingTheDrive) {
   // The laboratory robot with drives on the slow path; drive 1's encoder sticks at 2 s.
-  LoopSetup setup = load_loop_setup(source_path("deploy/paper/fig5.yaml"));
+  RunSetup setup = load_run_setup(source_path("deploy/paper/fig5.yaml"));
   setup.plant.encoder.freeze_drive = 1;
   setup.plant.encoder.freeze_at = 2.0;
   const LoopResult r = OfflineLoop(setup).run();
@@ -202,7 +202,7 @@ TEST(Supervision, ThePlainPaperLawOnTheDrivesPlantFailsOnItsLimitHits) {
   std::ofstream(controller) << "name: fig5_plain\n"
                                "gpc: {criterion: paper, lambda: 1.0e-10}\n"
                                "allocation: {antibacklash: false}\n";
-  LoopSetup setup = load_loop_setup(source_path("deploy/paper/fig5.yaml"));
+  RunSetup setup = load_run_setup(source_path("deploy/paper/fig5.yaml"));
   setup.controller = setup.allocator = load_controller_config(controller, *setup.model);
   const LoopResult r = OfflineLoop(setup).run();
   RecordProperty("limit_hit_samples", std::to_string(r.summary.limit_hit_samples));
@@ -221,8 +221,8 @@ double largest_torque_step(const RunLog& log) {
 }
 
 /// The 5-drive test robot (two redundant drives) on a figure-eight near its workspace edge.
-LoopSetup five_drive_setup(const std::string& controller) {
-  LoopSetup setup = load_loop_setup(write_deploy("five_" + controller, {}));
+RunSetup five_drive_setup(const std::string& controller) {
+  RunSetup setup = load_run_setup(write_deploy("five_" + controller, {}));
   setup.model = std::make_unique<RobotModel>(
       load_robot_description(source_path("tests/config/planar_5rrr.yaml")));
   setup.plant_model = std::make_unique<RobotModel>(setup.model->description());
@@ -235,9 +235,9 @@ LoopSetup five_drive_setup(const std::string& controller) {
 }
 
 TEST(Antibacklash, WhereTheSignsCannotAllHoldThePreloadIsGivenUpAsARamp) {
-  const LoopSetup with = five_drive_setup("antibacklash_5");
+  const RunSetup with = five_drive_setup("antibacklash_5");
   const LoopResult ab = OfflineLoop(with).run();
-  const LoopSetup without = five_drive_setup("no_antibacklash_5");
+  const RunSetup without = five_drive_setup("no_antibacklash_5");
   const LoopResult plain = OfflineLoop(without).run();
   ASSERT_GT(ab.summary.sign_infeasible_samples, 0) << "the case no longer reaches the edge";
   const double step_ab = largest_torque_step(ab.log), step_plain = largest_torque_step(plain.log);
@@ -264,7 +264,7 @@ TEST(Antibacklash, WhereTheSignsCannotAllHoldThePreloadIsGivenUpAsARamp) {
 }
 
 TEST(Antibacklash, APreferredPreviousPreloadRelaxesInsteadOfWindingUp) {
-  LoopSetup previous = five_drive_setup("antibacklash_5");
+  RunSetup previous = five_drive_setup("antibacklash_5");
   previous.allocator.allocation.prefer_previous = true;
   const LoopResult relaxed = OfflineLoop(previous).run();
   const LoopResult minimum = OfflineLoop(five_drive_setup("antibacklash_5")).run();
@@ -276,7 +276,7 @@ TEST(Antibacklash, APreferredPreviousPreloadRelaxesInsteadOfWindingUp) {
   EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 0.02 * previous.allocator.allocation.tau_min);
 }
 
-TEST(LoopSetup, AModelErrorChangesThePlantsRobotAndNotTheControllers) {
+TEST(RunSetup, AModelErrorChangesThePlantsRobotAndNotTheControllers) {
   const std::string file = write_deploy("model_error", {});
   {
     std::ifstream in(file);
@@ -290,7 +290,7 @@ TEST(LoopSetup, AModelErrorChangesThePlantsRobotAndNotTheControllers) {
     deploy.insert(end, ", model_error: {link_mass_scale: 1.2, payload: {mass: 0.5, inertia: 2.6e-3}}");
     std::ofstream(file) << deploy;
   }
-  const LoopSetup setup = load_loop_setup(file);
+  const RunSetup setup = load_run_setup(file);
   const RobotDescription& model = setup.model->description();
   const RobotDescription& plant = setup.plant_model->description();
   EXPECT_EQ(model.name, "planar_4rrr");
@@ -303,14 +303,14 @@ TEST(LoopSetup, AModelErrorChangesThePlantsRobotAndNotTheControllers) {
   EXPECT_NE(run_info(setup).plant.find("(model error)"), std::string::npos);
 }
 
-TEST(LoopSetup, ABadDeployFileNamesTheKey) {
+TEST(RunSetup, ABadDeployFileNamesTheKey) {
   const std::string file = ::testing::TempDir() + "bad_deploy.yaml";
   {
     std::ofstream out(file);
     out << "name: bad\nTs: 0.01\ntiming: sometimes\n";
   }
   try {
-    load_loop_setup(file);
+    load_run_setup(file);
     FAIL() << "expected an error";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("timing: must be one of"), std::string::npos) << e.what();

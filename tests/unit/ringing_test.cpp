@@ -54,7 +54,7 @@ RestMeasure measure_rest(const RunLog& log, double Ts) {
 
 /// The default path with a 3 s dwell appended, with the controller file `controller` (a path);
 /// `plant` the plant entry's config and anything after it.
-LoopSetup dwell_setup(const std::string& name, const std::string& controller,
+RunSetup dwell_setup(const std::string& name, const std::string& controller,
                       const std::string& plant = source_path("config/plants/ideal.yaml")) {
   const std::string file = ::testing::TempDir() + "ringing_" + name + ".yaml";
   std::ofstream(file) << "name: ringing_" << name << "\nTs: 0.01\ntiming: lockstep\n"
@@ -65,7 +65,7 @@ LoopSetup dwell_setup(const std::string& name, const std::string& controller,
                       << "  gpc_controller: {config: " << controller << "}\n"
                       << "  drive_allocator: {config: " << controller << "}\n"
                       << "  plant: {component: plant_simulator, config: " << plant << "}\n";
-  LoopSetup setup = load_loop_setup(file);
+  RunSetup setup = load_run_setup(file);
   TrajectoryConfig path = load_trajectory_config(source_path("config/trajectories/default.yaml"),
                                                  setup.model->dof());
   SegmentConfig dwell;
@@ -98,7 +98,7 @@ struct DwellRun {
 
 DwellRun dwell_run(const std::string& name, const std::string& controller,
                    const std::string& plant = source_path("config/plants/ideal.yaml")) {
-  const LoopSetup setup = dwell_setup(name, controller, plant);
+  const RunSetup setup = dwell_setup(name, controller, plant);
   DwellRun run{OfflineLoop(setup).run(), {}};
   run.rest = measure_rest(run.result.log, setup.deploy.Ts);
   return run;

@@ -9,7 +9,7 @@
 #include <iterator>
 #include <string>
 
-#include "run_log.hpp"
+#include "run/run_log.hpp"
 
 namespace pgpc {
 namespace {

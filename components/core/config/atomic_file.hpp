@@ -2,7 +2,7 @@
 // Result files that a crash cannot leave half-written: the text goes to `path`.part, is
 // fsync'ed, then renamed over `path` (rename is atomic within a file system), so a reader sees
 // the old file, no file, or the whole new one. Used for summary.json, the stats files and every
-// file gpc_offline writes; log.csv of a DDS run is streamed instead (run_log.hpp, CsvStream).
+// file gpc_offline writes; log.csv of a DDS run is streamed instead (run/run_log.hpp, CsvStream).
 
 #include <cstddef>
 #include <string>

@@ -20,6 +20,10 @@ const char* to_string(TimingMode mode) {
   return mode == TimingMode::kLockstep ? "lockstep" : "realtime";
 }
 
+const char* to_string(PlantComponent component) {
+  return component == PlantComponent::kPlantSimulator ? "plant_simulator" : "hardware_bridge";
+}
+
 namespace {
 std::string existing_file(const ConfigNode& node, const std::string& key) {
   const std::string path = resolve_path(node.file(), node.text(key));
@@ -152,9 +156,13 @@ DeployConfig load_deploy_config(const std::string& file) {
   {
     auto [p, path] = config_of("plant");
     d.plant = path;
-    d.plant_component = p.choice("component", {"plant_simulator", "hardware_bridge"},
-                                 "plant_simulator");
-    const bool simulated = d.plant_component == "plant_simulator" || p.has("stand_in");
+    const PlantComponent simulator = PlantComponent::kPlantSimulator;
+    const PlantComponent bridge = PlantComponent::kHardwareBridge;
+    d.plant_component = p.choice("component", {to_string(simulator), to_string(bridge)},
+                                 to_string(simulator)) == to_string(bridge)
+                            ? bridge
+                            : simulator;
+    const bool simulated = d.plant_component == simulator || p.has("stand_in");
     for (const char* key : {"robot", "model_error"}) {
       if (p.has(key) && !simulated) {
         p.fail(key, "only a simulated robot (plant_simulator, or a hardware_bridge's stand_in) "
@@ -188,7 +196,7 @@ DeployConfig load_deploy_config(const std::string& file) {
       e.finish();
     }
     if (p.has("stand_in")) {
-      if (d.plant_component != "hardware_bridge") {
+      if (d.plant_component != bridge) {
         p.fail("stand_in", "only a hardware_bridge has a stand-in for the robot");
       }
       const ConfigNode s = p.child("stand_in");

@@ -13,6 +13,10 @@ namespace pgpc {
 
 enum class TimingMode { kLockstep, kRealtime };
 
+/// The process that owns the sample clock and the drives (processes.plant.component): the
+/// simulator of the robot, or the bridge to its drives (or to the drive emulator).
+enum class PlantComponent { kPlantSimulator, kHardwareBridge };
+
 /// Supervision of a run (deploy file keys `following_error` and `limit_hit_share`), on by
 /// default. The following-error window is CiA 402's (objects 6065h window, 6066h time-out), here
 /// on the platform pose the controller estimates from the encoders, against the reference w(k):
@@ -66,7 +70,7 @@ struct DeployConfig {
   std::string trajectory;           ///< trajectory_planner config
   std::string controller;           ///< gpc_controller config
   std::string allocator;            ///< drive_allocator config
-  std::string plant_component = "plant_simulator";  ///< plant_simulator or hardware_bridge
+  PlantComponent plant_component = PlantComponent::kPlantSimulator;
   std::string plant;                ///< plant config
   /// The simulated robot (plant_simulator, or the drive emulator standing in): its own robot
   /// file (processes.plant.robot; empty: `robot`) and model error (robot/model_error.hpp).
@@ -87,5 +91,7 @@ DeployConfig load_deploy_config(const std::string& file);
 RobotDescription load_plant_robot(const DeployConfig& deploy);
 
 const char* to_string(TimingMode mode);
+/// "plant_simulator" | "hardware_bridge": the deploy file's words (and the process names).
+const char* to_string(PlantComponent component);
 
 }  // namespace pgpc

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "run_log.hpp"
+#include "run/run_log.hpp"
 
 namespace pgpc::it {
 

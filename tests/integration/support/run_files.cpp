@@ -98,7 +98,7 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
     << "  trajectory_planner: {config: " << quoted(d.trajectory) << "}\n"
     << "  gpc_controller: {config: " << quoted(d.controller) << "}\n"
     << "  drive_allocator: {config: " << quoted(d.allocator) << "}\n"
-    << "  plant: {component: " << d.plant_component << ", config: " << quoted(d.plant);
+    << "  plant: {component: " << to_string(d.plant_component) << ", config: " << quoted(d.plant);
   if (!d.stand_in_component.empty()) {
     y << ", stand_in: {component: " << d.stand_in_component
       << ", config: " << quoted(d.stand_in_config) << "}";

@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include "run/run_info.hpp"
+
 namespace pgpc {
 
 struct LogRow {
@@ -23,23 +25,6 @@ struct LogRow {
   std::string controller_status;
   std::string allocation_status;
   std::uint32_t lost_sign = 0;  ///< antibacklash: bit i, drive i below its sign margin
-};
-
-struct RunInfo {
-  std::string robot;
-  std::string trajectory;
-  std::string controller;
-  std::string plant;
-  std::string solver;
-  std::string criterion;     ///< tracking | paper
-  bool observer = false;     ///< the disturbance observer on
-  std::string design;
-  std::string timing;
-  int horizon = 0;
-  double lambda = 0.0;
-  double smoothing = 0.0;
-  double Ts = 0.0;
-  bool antibacklash = false;
 };
 
 /// A torque sign change counts only where both torques exceed this share of the drive's peak

@@ -1,4 +1,6 @@
-#include "loop_setup.hpp"
+#include "run/run_setup.hpp"
+
+#include <utility>
 
 #include "config/config_node.hpp"
 #include "robot/robot_config.hpp"
@@ -6,9 +8,9 @@
 
 namespace pgpc {
 
-LoopSetup load_loop_setup(const std::string& deploy_file) {
-  LoopSetup s;
-  s.deploy = load_deploy_config(deploy_file);
+RunSetup make_run_setup(DeployConfig deploy) {
+  RunSetup s;
+  s.deploy = std::move(deploy);
   s.model = std::make_unique<RobotModel>(load_robot_description(s.deploy.robot));
   s.plant_model = std::make_unique<RobotModel>(load_plant_robot(s.deploy));
   if (s.plant_model->arm_count() != s.model->arm_count() || s.plant_model->dof() != s.model->dof()) {
@@ -31,8 +33,14 @@ LoopSetup load_loop_setup(const std::string& deploy_file) {
   }
   // A hardware bridge's entry names the bridge's own file, not a plant profile: the plant is
   // the real robot (or the drive emulator), so the in-code default profile stands unused.
-  if (s.deploy.plant_component != "hardware_bridge") s.plant = load_plant_config(s.deploy.plant);
+  if (s.deploy.plant_component == PlantComponent::kPlantSimulator) {
+    s.plant = load_plant_config(s.deploy.plant);
+  }
   return s;
+}
+
+RunSetup load_run_setup(const std::string& deploy_file) {
+  return make_run_setup(load_deploy_config(deploy_file));
 }
 
 }  // namespace pgpc
