@@ -231,10 +231,10 @@ TEST(ControllerKill, PlantGoesToZeroTorqueAndTheLauncherNamesTheDeadController) 
   // The plant's own account (its --out stats file).
   const YAML::Node plant = load_json(dir.file("run/plant_simulator.json"));
   ASSERT_TRUE(plant) << "no run/plant_simulator.json";
-  EXPECT_EQ(find_number(plant, "watchdog_tripped").value_or(-1.0), 1.0);
-  const auto after_s = find_number(plant, "watchdog_after_s");
-  const auto trip_sample = find_number(plant, "watchdog_sample");
-  const auto last_sample = find_number(plant, "last_command_sample");
+  EXPECT_EQ(number_at(plant, "watchdog_tripped").value_or(-1.0), 1.0);
+  const auto after_s = number_at(plant, "watchdog_after_s");
+  const auto trip_sample = number_at(plant, "watchdog_sample");
+  const auto last_sample = number_at(plant, "last_command_sample");
   ASSERT_TRUE(after_s && trip_sample && last_sample) << "plant_simulator.json lacks watchdog stats";
   report_measurement("plant_watchdog_after", *after_s * 1e3, "ms");
   report_measurement("plant_samples_from_last_command_to_zero_torque", *trip_sample - *last_sample,
@@ -245,7 +245,7 @@ TEST(ControllerKill, PlantGoesToZeroTorqueAndTheLauncherNamesTheDeadController) 
   EXPECT_LE(*trip_sample - *last_sample, command_timeout / Ts + 1.0 + 1e-9);
   report_measurement("last_command_sample_applied", *last_sample, "");
   report_measurement("last_command_sample_sent", static_cast<double>(last_command_sample), "");
-  if (const auto exit_code = find_number(plant, "exit_code")) {
+  if (const auto exit_code = number_at(plant, "exit_code")) {
     report_measurement("plant_exit_code", *exit_code, "");
   }
 }

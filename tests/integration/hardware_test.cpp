@@ -96,7 +96,7 @@ double offline_with_drives_error(const TempDir& dir, double* true_error) {
   const RunOutcome offline = run_offline(file, dir.file("offline"));
   EXPECT_TRUE(offline.status.ok()) << offline.output;
   if (true_error) {
-    *true_error = find_number(load_json(dir.file("offline/summary.json")), "max_tracking_error_m")
+    *true_error = number_at(load_json(dir.file("offline/summary.json")), "max_tracking_error_m")
                       .value_or(-1.0);
   }
   return encoder_tracking_error(dir.file("offline/log.csv")).value_or(-1.0);
@@ -150,14 +150,14 @@ TrackedRun run_and_track(const TempDir& dir, int port, int domain, const Injecti
                                << tail_lines(run.output, 40);
   EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
   r.error = encoder_tracking_error(dir.file("run/log.csv")).value_or(-1.0);
-  if (const auto hits = find_number(load_json(dir.file("run/summary.json")), "limit_hit_samples")) {
+  if (const auto hits = number_at(load_json(dir.file("run/summary.json")), "limit_hit_samples")) {
     report_measurement("limit_hit_samples", *hits, "");
   }
   r.bridge = load_json(dir.file("run/hardware_bridge.json"));
   r.emulator = load_json(dir.file("run/drive_emulator.json"));
   EXPECT_TRUE(r.bridge) << "no hardware_bridge.json";
   EXPECT_TRUE(r.emulator) << "no drive_emulator.json";
-  if (const auto misses = find_number(r.bridge, "deadline_misses")) {
+  if (const auto misses = number_at(r.bridge, "deadline_misses")) {
     report_measurement("deadline_misses", *misses, "");
   }
   return r;
@@ -177,7 +177,7 @@ TEST(HardwareLaunch, TracksTheDefaultTrajectoryLikeTheSimulatedPlantWithDrives) 
   ASSERT_GT(hw.error, 0.0) << "no log rows";
   EXPECT_LE(hw.error, 10.0 * offline);
   EXPECT_GE(hw.error, offline / 10.0);
-  EXPECT_EQ(find_number(hw.bridge, "dropped_crc").value_or(-1), 0.0);
+  EXPECT_EQ(number_at(hw.bridge, "dropped_crc").value_or(-1), 0.0);
 }
 
 // --- b. robot mismatch ----------------------------------------------------------------------
@@ -241,8 +241,8 @@ TEST(HardwareLaunch, KilledControllerQuickStopsEveryDriveWithinTheCommandTimeout
 
   const YAML::Node bridge = load_json(dir.file("run/hardware_bridge.json"));
   ASSERT_TRUE(bridge) << tail_lines(log, 40);
-  EXPECT_EQ(find_number(bridge, "watchdog_tripped").value_or(0), 1.0);
-  const auto stamp = find_number(bridge, "watchdog_stamp_ns");
+  EXPECT_EQ(number_at(bridge, "watchdog_tripped").value_or(0), 1.0);
+  const auto stamp = number_at(bridge, "watchdog_stamp_ns");
   ASSERT_TRUE(stamp.has_value());
   const double after_s = (*stamp - static_cast<double>(killed_ns)) * 1e-9;
   const DeployConfig deploy = load_deploy(options.deploy);
@@ -281,7 +281,7 @@ TEST(HardwareLaunch, KilledBridgeTripsTheDrivesOwnWatchdog) {
   EXPECT_NE(log.find("FAILED: hardware_bridge"), std::string::npos) << tail_lines(log, 40);
   const YAML::Node emu = load_json(dir.file("run/drive_emulator.json"));
   ASSERT_TRUE(emu) << tail_lines(log, 40);
-  EXPECT_GE(find_number(emu, "watchdog_trips").value_or(0), 1.0);
+  EXPECT_GE(number_at(emu, "watchdog_trips").value_or(0), 1.0);
   const std::string emu_log = read_text_file(dir.file("run/drive_emulator.log"));
   EXPECT_NE(emu_log.find("quick_stop_active"), std::string::npos) << tail_lines(emu_log, 30);
   EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
@@ -308,8 +308,8 @@ TEST(HardwareLaunch, DriveFaultIsReportedWithTheDriveAndItsCode) {
   EXPECT_NE(run.output.find("drive 2 (0-based) fault: fault code 0x7305"), std::string::npos)
       << tail_lines(run.output, 40);
   const YAML::Node bridge = load_json(dir.file("run/hardware_bridge.json"));
-  EXPECT_EQ(find_number(bridge, "drive_fault_code").value_or(0), 0x7305);
-  if (const auto k = find_number(bridge, "drive_fault_sample")) {
+  EXPECT_EQ(number_at(bridge, "drive_fault_code").value_or(0), 0x7305);
+  if (const auto k = number_at(bridge, "drive_fault_sample")) {
     report_measurement("drive_fault_sample", *k, "");
   }
   EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
@@ -334,8 +334,8 @@ TEST(HardwareLaunch, FivePercentFrameLossKeepsTracking) {
   Injection injection;
   injection.drop_percent = 5.0;
   const TrackedRun hw = run_and_track(dir, 47485, 185, injection, sweeper);
-  const double lost = find_number(find_map(hw.emulator, "dropped"), "injected").value_or(-1);
-  const double missing = find_number(hw.bridge, "actual_frames_missing").value_or(-1);
+  const double lost = number_at(hw.emulator, "dropped.injected").value_or(-1);
+  const double missing = number_at(hw.bridge, "actual_frames_missing").value_or(-1);
   report_measurement("offline_with_drives_encoder_error", offline, "m");
   report_measurement("hardware_encoder_error", hw.error, "m");
   report_measurement("bound", kLossyBound, "m");
@@ -355,8 +355,8 @@ TEST(HardwareLaunch, CorruptedFramesAreDroppedAndCounted) {
   injection.corrupt_crc_percent = 3.0;
   const TrackedRun hw = run_and_track(dir, 47486, 186, injection, sweeper);
   const double corrupted =
-      find_number(find_map(hw.emulator, "injected"), "replies_corrupted").value_or(-1);
-  const double dropped = find_number(hw.bridge, "dropped_crc").value_or(-1);
+      number_at(hw.emulator, "injected.replies_corrupted").value_or(-1);
+  const double dropped = number_at(hw.bridge, "dropped_crc").value_or(-1);
   report_measurement("hardware_encoder_error", hw.error, "m");
   report_measurement("bound", kLossyBound, "m");
   report_measurement("emulator_replies_corrupted", corrupted, "");

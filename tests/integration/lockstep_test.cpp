@@ -81,8 +81,12 @@ TEST_P(LockstepLaunch, ReproducesGpcOfflineSampleForSample) {
   // run.json: the launcher's account of the run.
   const YAML::Node run_json = load_json(dir.file("run/run.json"));
   ASSERT_TRUE(run_json) << "no or unreadable " << dir.file("run/run.json");
-  const auto samples = find_number(run_json, "samples");
-  ASSERT_TRUE(samples.has_value()) << "run.json has no samples";
+  // Its own count of the rows recorded, and the summary's samples: each by its exact key.
+  const auto rows = number_at(run_json, "rows");
+  ASSERT_TRUE(rows.has_value()) << "run.json has no rows";
+  EXPECT_EQ(static_cast<std::size_t>(*rows), diff.rows_reference);
+  const auto samples = number_at(run_json, "summary.samples");
+  ASSERT_TRUE(samples.has_value()) << "run.json has no summary.samples";
   EXPECT_EQ(static_cast<std::size_t>(*samples), diff.rows_reference);
 }
 

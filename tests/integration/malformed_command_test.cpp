@@ -238,8 +238,8 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
 
   const YAML::Node stats = load_json(dir.file("run/plant_simulator.json"));
   ASSERT_TRUE(stats) << "no run/plant_simulator.json";
-  const auto dropped = find_number(stats, "dropped");
-  const auto stale = find_number(stats, "stale_commands");
+  const auto dropped = number_at(stats, "dropped");
+  const auto stale = number_at(stats, "stale_commands");
   ASSERT_TRUE(dropped.has_value()) << "plant_simulator.json has no dropped";
   report_measurement("plant_dropped_in_stats", *dropped, "");
   EXPECT_EQ(static_cast<std::uint64_t>(*dropped), planned);
@@ -252,7 +252,7 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
   } else {
     ADD_FAILURE() << "plant_simulator.json has no stale_commands";
   }
-  if (const auto samples = find_number(stats, "samples")) {
+  if (const auto samples = number_at(stats, "samples")) {
     EXPECT_EQ(static_cast<std::size_t>(*samples), reference.size());
   }
 }

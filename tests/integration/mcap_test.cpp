@@ -41,8 +41,8 @@ TEST(McapRecording, IndependentReadersOpenTheRunAndAgreeWithLogCsv) {
   EXPECT_FALSE(fs::exists(mcap + ".part")) << "the .part file stayed beside run.mcap";
   report_measurement("run_mcap_bytes", static_cast<double>(fs::file_size(mcap)), "B");
   const YAML::Node stats = load_json(dir.file("run/recorder.json"));
-  const auto dropped = find_number(stats, "mcap_dropped");
-  const auto messages = find_number(stats, "mcap_messages");
+  const auto dropped = number_at(stats, "mcap_dropped");
+  const auto messages = number_at(stats, "mcap_messages");
   ASSERT_TRUE(dropped && messages) << "recorder.json lacks mcap_dropped / mcap_messages";
   report_measurement("mcap_messages", *messages, "");
   report_measurement("mcap_dropped", *dropped, "");

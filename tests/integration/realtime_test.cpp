@@ -27,7 +27,7 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
   const RunOutcome offline = run_offline(source_path("tests/deploy/small_sim.yaml"), dir.file("offline"));
   ASSERT_TRUE(offline.status.ok()) << offline.output;
   const auto lockstep_error =
-      find_number(load_json(dir.file("offline/summary.json")), "max_tracking_error_m");
+      number_at(load_json(dir.file("offline/summary.json")), "max_tracking_error_m");
   ASSERT_TRUE(lockstep_error.has_value());
 
   DeployConfig deploy = load_deploy(source_path("tests/deploy/small_sim.yaml"));
@@ -54,18 +54,18 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
 
     const YAML::Node run_json = load_json(dir.file(tag + "/run.json"));
     ASSERT_TRUE(run_json) << "no or unreadable " << tag << "/run.json\n" << tail_lines(run.output, 40);
-    const auto misses = find_number(run_json, "deadline_misses");
+    const auto misses = number_at(run_json, "deadline_misses");
     ASSERT_TRUE(misses.has_value()) << "run.json has no deadline_misses";
     report_measurement("deadline_misses", *misses, "");
-    const YAML::Node latency = find_map(run_json, "loop_latency");
+    const YAML::Node latency = json_at(run_json, "loop_latency");
     for (const char* key : {"p50_us", "p99_us", "max_us"}) {
-      if (const auto v = find_number(latency, key)) {
+      if (const auto v = number_at(latency, key)) {
         report_measurement(std::string("loop_latency_") + key, *v, "us");
       } else {
         ADD_FAILURE() << "run.json has no loop_latency." << key;
       }
     }
-    const auto error = find_number(find_map(run_json, "summary"), "max_tracking_error_m");
+    const auto error = number_at(run_json, "summary.max_tracking_error_m");
     if (error) report_measurement("realtime_max_tracking_error", *error, "m");
     if (*misses > 0.0) {
       std::printf("[ DISTURBED ] attempt %d: %g deadline misses (error %g m): run again\n", attempt,

@@ -74,8 +74,8 @@ TEST(RealtimeUnderAttack, TheRunCompletesAndEveryProcessExitsZero) {
     crashed += clean ? 0 : 1;
   }
   report_measurement("crashed", crashed, "processes");
-  const auto rows = find_number(run_json, "rows");
-  const auto misses = find_number(run_json, "deadline_misses");
+  const auto rows = number_at(run_json, "rows");
+  const auto misses = number_at(run_json, "deadline_misses");
   ASSERT_TRUE(rows.has_value());
   report_measurement("rows", *rows, "samples");
   report_measurement("lost", 571.0 - *rows, "samples");

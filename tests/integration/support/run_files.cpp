@@ -139,46 +139,32 @@ YAML::Node load_json(const std::string& path) {
   }
 }
 
-std::optional<double> find_number(const YAML::Node& node, const std::string& key) {
-  if (!node) return std::nullopt;
-  if (node.IsMap()) {
-    for (const auto& entry : node) {
-      if (entry.first.as<std::string>() == key && entry.second.IsScalar()) {
-        try {
-          return entry.second.as<double>();
-        } catch (const std::exception&) {
-          return std::nullopt;  // e.g. null
-        }
-      }
-    }
-    for (const auto& entry : node) {
-      if (auto found = find_number(entry.second, key)) return found;
-    }
-  } else if (node.IsSequence()) {
-    for (const auto& item : node) {
-      if (auto found = find_number(item, key)) return found;
-    }
+YAML::Node json_at(const YAML::Node& node, const std::string& path) {
+  YAML::Node at = node;
+  std::size_t begin = 0;
+  while (true) {
+    if (!at || !at.IsMap()) return YAML::Node();
+    const std::size_t end = path.find('.', begin);
+    const std::string key = path.substr(begin, end == std::string::npos ? end : end - begin);
+    // The const operator[] looks up without inserting; reset() rebinds `at` (operator= would
+    // assign into the tree).
+    const YAML::Node& parent = at;
+    const YAML::Node child = parent[key];
+    if (!child) return YAML::Node();
+    at.reset(child);
+    if (end == std::string::npos) return at;
+    begin = end + 1;
   }
-  return std::nullopt;
 }
 
-YAML::Node find_map(const YAML::Node& node, const std::string& key) {
-  if (!node) return YAML::Node();
-  if (node.IsMap()) {
-    for (const auto& entry : node) {
-      if (entry.first.as<std::string>() == key && entry.second.IsMap()) return entry.second;
-    }
-    for (const auto& entry : node) {
-      YAML::Node found = find_map(entry.second, key);
-      if (found) return found;
-    }
-  } else if (node.IsSequence()) {
-    for (const auto& item : node) {
-      YAML::Node found = find_map(item, key);
-      if (found) return found;
-    }
+std::optional<double> number_at(const YAML::Node& node, const std::string& path) {
+  const YAML::Node value = json_at(node, path);
+  if (!value || !value.IsScalar()) return std::nullopt;
+  try {
+    return value.as<double>();
+  } catch (const std::exception&) {
+    return std::nullopt;  // e.g. null
   }
-  return YAML::Node();
 }
 
 void report_measurement(const std::string& key, double value, const std::string& unit) {

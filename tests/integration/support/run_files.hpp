@@ -61,10 +61,13 @@ void write_text_file(const std::string& path, const std::string& text);
 /// unparsable.
 YAML::Node load_json(const std::string& path);
 
-/// The first value (depth first) under `node` whose key is `key`, as a number.
-std::optional<double> find_number(const YAML::Node& node, const std::string& key);
-/// The first map (depth first) under `node` stored under key `key`.
-YAML::Node find_map(const YAML::Node& node, const std::string& key);
+/// The value at an exact dotted path of maps under `node`: json_at(run, "summary.samples") is
+/// run["summary"]["samples"], never a "samples" elsewhere in the tree. A null node where a step
+/// is missing or not a map.
+YAML::Node json_at(const YAML::Node& node, const std::string& path);
+/// json_at(node, path) as a number; nullopt where it is missing, not a scalar or not a number
+/// (e.g. null).
+std::optional<double> number_at(const YAML::Node& node, const std::string& path);
 
 /// A measured number: RecordProperty(key) (ctest's XML output) and a "[ MEASURED ]" line on
 /// stdout, so the figures show in the test log whether the test passes or fails.
