@@ -65,7 +65,8 @@ add_library(pgpc_dds STATIC
   status_readers.cpp)
 # Consumers include "dds/participant.hpp" etc., as core's headers are "robot/...".
 target_include_directories(pgpc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator fastrtps fastcdr
+# pgpc_core for config/timing_mode.hpp (TopicTraits<T>::profile); nothing of core is linked in.
+target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator pgpc_core fastrtps fastcdr
                       PRIVATE Threads::Threads)
 # Debian's libfastrtps 2.9.1 is built with DDS Security, but its installed headers do not define
 # HAVE_SECURITY: without it DomainParticipantListener lacks onParticipantAuthentication and its

@@ -59,9 +59,8 @@ int run_allocator(node::Node& node) {
   node.start_dds();
   const bool lockstep = node.lockstep();
   dds::Reader<GeneralizedForce> forces(node.participant());
-  dds::Writer<DriveCommand> commands(node.participant(),
-                                     lockstep ? "pgpc_drive_command_lockstep_writer"
-                                              : dds::TopicTraits<DriveCommand>::kWriterProfile);
+  dds::Writer<DriveCommand> commands(
+      node.participant(), dds::TopicTraits<DriveCommand>::profile(node.deploy().timing).writer);
   GeneralizedForce force = dds::make_sample<GeneralizedForce>();
   DriveCommand command = dds::make_sample<DriveCommand>();
   StageResult result;

@@ -67,11 +67,9 @@ int run_controller(node::Node& node) {
   const bool lockstep = node.lockstep();
   dds::Reader<DriveState> states(node.participant());
   dds::Reader<ReferenceWindow> windows(
-      node.participant(),
-      lockstep ? "pgpc_reference_lockstep_reader" : dds::TopicTraits<ReferenceWindow>::kReaderProfile);
+      node.participant(), dds::TopicTraits<ReferenceWindow>::profile(node.deploy().timing).reader);
   dds::Writer<GeneralizedForce> forces(
-      node.participant(), lockstep ? "pgpc_generalized_force_lockstep_writer"
-                                   : dds::TopicTraits<GeneralizedForce>::kWriterProfile);
+      node.participant(), dds::TopicTraits<GeneralizedForce>::profile(node.deploy().timing).writer);
   DriveState state = dds::make_sample<DriveState>();
   ReferenceWindow window = dds::make_sample<ReferenceWindow>();
   GeneralizedForce force = dds::make_sample<GeneralizedForce>();

@@ -128,7 +128,8 @@ int run_bridge(node::Node& node) {
                 id.version_patch, id.drive_count, id.sample_time, id.watchdog_timeout);
 
   node.start_dds();
-  dds::Writer<DriveState> states(node.participant(), dds::TopicTraits<DriveState>::kWriterProfile);
+  dds::Writer<DriveState> states(node.participant(),
+                                 dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
   dds::Reader<DriveCommand> commands(node.participant());
   node.wait_for_peers(states, 3);
   node.wait_for_peers(commands, 1);

@@ -61,8 +61,7 @@ int run_plant(node::Node& node) {
 
   node.start_dds();
   dds::Writer<DriveState> states(node.participant(),
-                                 config.lockstep ? "pgpc_drive_state_lockstep_writer"
-                                                 : dds::TopicTraits<DriveState>::kWriterProfile);
+                                 dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
   dds::Reader<DriveCommand> commands(node.participant());
   node.wait_for_peers(states, 3);    // the planner, the controller and the recorder
   node.wait_for_peers(commands, 1);  // the allocator

@@ -142,7 +142,7 @@ int run_recorder(node::Node& node) {
         static_cast<ull>(s.deadline_misses), s.fault.empty() ? "" : " ", s.fault.c_str());
   });
   node.start_dds();
-  const char* profile = "pgpc_recorder_reader";
+  const char* profile = dds::kRecorderReaderProfile;
   dds::Reader<ReferenceWindow> references(node.participant(), profile);
   dds::Reader<DriveState> states(node.participant(), profile);
   dds::Reader<GeneralizedForce> forces(node.participant(), profile);

@@ -46,8 +46,7 @@ int run_planner(node::Node& node) {
   node.start_dds();
   dds::Reader<DriveState> states(node.participant());
   dds::Writer<ReferenceWindow> windows(
-      node.participant(), node.lockstep() ? "pgpc_reference_lockstep_writer"
-                                          : dds::TopicTraits<ReferenceWindow>::kWriterProfile);
+      node.participant(), dds::TopicTraits<ReferenceWindow>::profile(node.deploy().timing).writer);
   DriveState state = dds::make_sample<DriveState>();
   ReferenceWindow window = dds::make_sample<ReferenceWindow>();
   window.dof(static_cast<std::uint32_t>(n));

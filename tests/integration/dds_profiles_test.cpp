@@ -156,10 +156,11 @@ TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastAndCommandsKeepAll)
 TEST_F(ShippedProfiles, ReferenceKeepsAFewAndLockstepKeepsAll) {
   EXPECT_EQ(writer_qos("pgpc_reference_writer").history().depth, 8);
   EXPECT_EQ(reader_qos("pgpc_reference_reader").history().depth, 8);
-  const fdds::DataWriterQos w = writer_qos("pgpc_reference_lockstep_writer");
+  constexpr TopicProfiles kLockstep = TopicTraits<ReferenceWindow>::profile(pgpc::TimingMode::kLockstep);
+  const fdds::DataWriterQos w = writer_qos(kLockstep.writer);
   EXPECT_EQ(w.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
   EXPECT_EQ(w.resource_limits().max_samples, 64);
-  const fdds::DataReaderQos r = reader_qos("pgpc_reference_lockstep_reader");
+  const fdds::DataReaderQos r = reader_qos(kLockstep.reader);
   EXPECT_EQ(r.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
   EXPECT_EQ(r.resource_limits().max_samples, 64);
 }
@@ -175,13 +176,24 @@ TEST_F(ShippedProfiles, StatusIsTransientLocalSoALateLauncherSeesTheState) {
   EXPECT_EQ(r.resource_limits().max_instances, 32);
 }
 
+// Every profile TopicTraits<T>::profile() names, in both timing modes: in the file (writer_qos
+// and reader_qos fail the test otherwise), and without data sharing.
 TEST_F(ShippedProfiles, DataSharingIsOffEverywhere) {
-  for (const std::string name : {"drive_state", "generalized_force", "drive_command", "reference",
-                                 "reference_lockstep", "status"}) {
-    SCOPED_TRACE(name);
-    EXPECT_EQ(writer_qos("pgpc_" + name + "_writer").data_sharing().kind(), fdds::OFF);
-    EXPECT_EQ(reader_qos("pgpc_" + name + "_reader").data_sharing().kind(), fdds::OFF);
-  }
+  const auto check = [this](auto traits) {
+    using Traits = decltype(traits);
+    for (const pgpc::TimingMode mode : {pgpc::TimingMode::kLockstep, pgpc::TimingMode::kRealtime}) {
+      const pgpc::dds::TopicProfiles p = Traits::profile(mode);
+      SCOPED_TRACE(std::string(Traits::kTopic) + ": " + p.writer + ", " + p.reader);
+      EXPECT_EQ(writer_qos(p.writer).data_sharing().kind(), fdds::OFF);
+      EXPECT_EQ(reader_qos(p.reader).data_sharing().kind(), fdds::OFF);
+    }
+  };
+  check(pgpc::dds::TopicTraits<ReferenceWindow>{});
+  check(pgpc::dds::TopicTraits<DriveState>{});
+  check(pgpc::dds::TopicTraits<GeneralizedForce>{});
+  check(pgpc::dds::TopicTraits<DriveCommand>{});
+  check(pgpc::dds::TopicTraits<ComponentStatus>{});
+  EXPECT_EQ(reader_qos(pgpc::dds::kRecorderReaderProfile).data_sharing().kind(), fdds::OFF);
 }
 
 TEST_F(ShippedProfiles, IntraprocessDeliveryIsOff) {

@@ -158,8 +158,9 @@ TEST(DdsLockstep, KeepLastOneLosesNoSampleWhenTheProducerWaitsForTheReply) {
 TEST(DdsLockstep, ReferenceLockstepProfileHoldsThePlannerBackInsteadOfDropping) {
   constexpr std::uint64_t kWindows = 300;
   Participant participant(test_options(104, Transport::kShm, "reference"));
-  Writer<ReferenceWindow> writer(participant, "pgpc_reference_lockstep_writer");
-  Reader<ReferenceWindow> reader(participant, "pgpc_reference_lockstep_reader");
+  constexpr TopicProfiles kLockstep = TopicTraits<ReferenceWindow>::profile(TimingMode::kLockstep);
+  Writer<ReferenceWindow> writer(participant, kLockstep.writer);
+  Reader<ReferenceWindow> reader(participant, kLockstep.reader);
   ASSERT_TRUE(writer.wait_for_matched(1, kMatchTimeout));
   ASSERT_TRUE(reader.wait_for_matched(1, kMatchTimeout));
 

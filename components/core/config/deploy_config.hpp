@@ -7,11 +7,10 @@
 #include <string>
 #include <vector>
 
+#include "config/timing_mode.hpp"
 #include "robot/model_error.hpp"
 
 namespace pgpc {
-
-enum class TimingMode { kLockstep, kRealtime };
 
 /// The process that owns the sample clock and the drives (processes.plant.component): the
 /// simulator of the robot, or the bridge to its drives (or to the drive emulator).
