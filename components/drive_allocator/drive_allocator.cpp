@@ -28,6 +28,9 @@
 namespace pgpc {
 namespace {
 
+static_assert(static_cast<std::uint32_t>(AllocationStatus::kSkipped) == kAllocationSkipped,
+              "the skipped allocation status is the wire's kAllocationSkipped (idl/drive_command.idl)");
+
 using dds::TakeResult;
 using dds::WaitResult;
 using node::as_vector;
@@ -52,7 +55,7 @@ int run_allocator(node::Node& node) {
   const ControllerConfig config = load_controller_config(node.config_file(deploy.allocator), model);
   AllocationStage stage;
   stage.configure(model, config.allocation, config.gpc.design, deploy.Ts);
-  const int n = model.dof(), m = model.arm_count(), n_u = stage.input_size();
+  const int n = model.dof(), n_u = stage.input_size();
   const ControlDesign design =
       config.gpc.design == Design::kTwoStep ? DESIGN_TWO_STEP : DESIGN_DIRECT;
 
@@ -93,25 +96,19 @@ int run_allocator(node::Node& node) {
         continue;
       }
       node.running();
-      if (usable_input) {
-        stage.step(as_vector(force.pose_estimate()), as_vector(force.u()), result);
-        node::assign(command.torque(), result.allocation.torque);
-        node::assign(command.fm(), result.FM);
-        command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
-        command.lost_sign(result.allocation.lost_sign);
-        if (result.allocation.lost_sign != 0) {
-          char drives[64];
-          drive_list(result.allocation.lost_sign, drives, sizeof drives);
-          node.warn_throttled("DriveCommand %llu: antibacklash: drive(s) %s (0-based) below their "
-                              "sign margin (smallest margin %.3g N m)",
-                              static_cast<ull>(k), drives, result.allocation.min_margin);
-        }
-      } else {
-        // No usable control: the safe command is zero torque.
-        command.torque().assign(static_cast<std::size_t>(m), 0.0);
-        command.fm().assign(static_cast<std::size_t>(n), 0.0);
-        command.allocation_status(kAllocationSkipped);
-        command.lost_sign(0);
+      // Without usable control the stage skips: zero torque, kAllocationSkipped on the wire.
+      stage.step(static_cast<ControllerStatus>(force.solver_status()), as_vector(force.pose_estimate()),
+                 as_vector(force.u()), result);
+      node::assign(command.torque(), result.allocation.torque);
+      node::assign(command.fm(), result.FM);
+      command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
+      command.lost_sign(result.allocation.lost_sign);
+      if (result.allocation.lost_sign != 0) {
+        char drives[64];
+        drive_list(result.allocation.lost_sign, drives, sizeof drives);
+        node.warn_throttled("DriveCommand %llu: antibacklash: drive(s) %s (0-based) below their "
+                            "sign margin (smallest margin %.3g N m)",
+                            static_cast<ull>(k), drives, result.allocation.min_margin);
       }
       command.sample(k);
       command.state_stamp_ns(force.state_stamp_ns());

@@ -123,19 +123,12 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
     row.sqrt_J = out.sqrt_J;
     row.controller_status = to_string(cs);
     const auto t2 = Clock::now();
-    if (usable(cs)) {
-      allocation_.step(out.pose, out.u, stage);
-      row.allocation_status = to_string(stage.allocation.status);
-      row.FM = stage.FM;
-      row.torque = stage.allocation.torque;
-      row.lost_sign = stage.allocation.lost_sign;
-    } else {
-      // No usable control: the safe command is zero torque.
-      row.allocation_status = "skipped";
-      row.FM = Eigen::VectorXd::Zero(n);
-      row.torque = zero_torque;
-      safe_state = true;
-    }
+    // Without usable control the stage skips (zero torque), and the plant's safe state starts.
+    if (allocation_.step(cs, out.pose, out.u, stage) == AllocationStatus::kSkipped) safe_state = true;
+    row.allocation_status = to_string(stage.allocation.status);
+    row.FM = stage.FM;
+    row.torque = stage.allocation.torque;
+    row.lost_sign = stage.allocation.lost_sign;
     const auto t3 = Clock::now();
     plant_.step(safe_state ? zero_torque : row.torque);
     const auto t4 = Clock::now();

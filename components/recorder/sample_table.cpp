@@ -21,7 +21,7 @@ const char* controller_status_text(std::uint32_t v) {
 }
 
 const char* allocation_status_text(std::uint32_t v) {
-  if (v == kAllocationSkipped) return "skipped";
+  if (v == kAllocationSkipped) return to_string(AllocationStatus::kSkipped);
   return v <= kLastAllocationStatus ? to_string(static_cast<AllocationStatus>(v)) : "unknown";
 }
 

@@ -41,4 +41,15 @@ AllocationStatus AllocationStage::step(const Eigen::Ref<const Eigen::VectorXd>& 
   return status;
 }
 
+AllocationStatus AllocationStage::step(ControllerStatus controller,
+                                       const Eigen::Ref<const Eigen::VectorXd>& pose_estimate,
+                                       const Eigen::Ref<const Eigen::VectorXd>& controller_input,
+                                       StageResult& out) noexcept {
+  if (usable(controller)) return step(pose_estimate, controller_input, out);
+  out.FM.setZero(model_->dof());
+  out.allocation.torque.setZero(model_->arm_count());
+  out.allocation.lost_sign = 0;
+  return out.allocation.status = AllocationStatus::kSkipped;
+}
+
 }  // namespace pgpc

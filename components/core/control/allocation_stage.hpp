@@ -13,6 +13,7 @@
 
 #include "control/drive_allocation.hpp"
 #include "control/linear_model.hpp"
+#include "control/path_controller.hpp"
 
 namespace pgpc {
 
@@ -27,6 +28,14 @@ class AllocationStage {
   void configure(const RobotModel& model, const AllocationSettings& settings, Design design,
                  double Ts);
   AllocationStatus step(const Eigen::Ref<const Eigen::VectorXd>& pose_estimate,
+                        const Eigen::Ref<const Eigen::VectorXd>& controller_input,
+                        StageResult& out) noexcept;
+  /// One sample as the offline loop and drive_allocator run it: step() when the controller's
+  /// status is usable; otherwise the skipped rule: zero torque and zero FM, status kSkipped
+  /// (the inputs are not read, the allocator's memory is kept), which starts the clock owner's
+  /// safe state (SampleClockLoop).
+  AllocationStatus step(ControllerStatus controller,
+                        const Eigen::Ref<const Eigen::VectorXd>& pose_estimate,
                         const Eigen::Ref<const Eigen::VectorXd>& controller_input,
                         StageResult& out) noexcept;
   Design design() const { return design_; }

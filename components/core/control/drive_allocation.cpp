@@ -16,6 +16,7 @@ const char* to_string(AllocationStatus status) {
     case AllocationStatus::kLimitHit: return "limit_hit";
     case AllocationStatus::kSingular: return "singular";
     case AllocationStatus::kNonFinite: return "non_finite";
+    case AllocationStatus::kSkipped: return "skipped";
   }
   return "unknown";
 }

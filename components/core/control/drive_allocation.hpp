@@ -63,6 +63,10 @@ enum class AllocationStatus {
   kLimitHit,        ///< FM needs more than the torque limits; FM scaled down by alpha
   kSingular,        ///< R^T T lost rank; zero torque
   kNonFinite,       ///< FM or R^T T not finite; zero torque
+  /// No usable control this sample (AllocationStage::step with an unusable controller status):
+  /// zero torque, the safe state from here on. Its value is the wire's (idl/drive_command.idl
+  /// kAllocationSkipped, asserted in drive_allocator.cpp, which writes it).
+  kSkipped = 255,
 };
 
 const char* to_string(AllocationStatus status);
