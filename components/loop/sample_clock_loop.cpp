@@ -52,7 +52,7 @@ bool SampleClockLoop::take_commands(std::uint64_t k, std::int64_t stamp_ns, Cloc
                                     DriveBackend& backend, LoopPorts& ports) {
   bool got = false;
   bool skipped = false;
-  while (ports.take_command(k, torque_, skipped)) {
+  while (!got && ports.take_command(k, torque_, skipped)) {
     const std::int64_t now = clock.now_ns();
     ++stats_.commands;
     record(stats_.latency_us, static_cast<double>(now - stamp_ns) * 1e-3);

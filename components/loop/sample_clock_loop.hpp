@@ -117,7 +117,8 @@ class SampleClockLoop {
  private:
   LoopOutcome run_lockstep(Clock& clock, DriveBackend& backend, LoopPorts& ports);
   LoopOutcome run_realtime(Clock& clock, DriveBackend& backend, LoopPorts& ports);
-  /// Takes every waiting command; true if one was valid for k (torque_ holds the last one).
+  /// Takes waiting commands up to the first valid for k (into torque_; true then). A later
+  /// command for k cannot displace it: it stays queued and is dropped as stale at k + 1.
   bool take_commands(std::uint64_t k, std::int64_t stamp_ns, Clock& clock, DriveBackend& backend,
                      LoopPorts& ports);
   void trip_watchdog(std::uint64_t k, std::int64_t now_ns, std::int64_t silent_ns,
