@@ -28,7 +28,8 @@
 //
 // Stats: at exit, run() writes --out DIR/<name>.json: state, exit code, the status counters,
 // whatever the component added with stat(), and rtps_datagrams: the UDP datagrams the RTPS
-// validator passed on (accepted) and dropped, by reason (dds/rtps_validator.hpp).
+// validator passed on (accepted) and dropped, by reason (dds/rtps_validator.hpp). The file is a
+// StatsJson and its timings Percentiles (components/run/), as gpc_offline's timing.json is.
 
 #include <array>
 #include <atomic>
