@@ -42,7 +42,7 @@
 #include "loop/node_ports.hpp"
 #include "loop/protocol_drives.hpp"
 #include "loop/sample_clock_loop.hpp"
-#include "loop_setup.hpp"
+#include "run/run_setup.hpp"
 
 namespace pgpc {
 namespace {
@@ -83,7 +83,7 @@ std::string drive_states(const loop::ProtocolDrives& drives) {
 }
 
 int run_bridge(node::Node& node) {
-  const LoopSetup setup = load_loop_setup(node.deploy().source);
+  const RunSetup setup = make_run_setup(node.deploy());
   if (node.lockstep()) {
     throw ConfigError(setup.deploy.source +
                       ": timing: lockstep: the hardware bridge runs the real drives in real "
@@ -128,7 +128,8 @@ int run_bridge(node::Node& node) {
                 id.version_patch, id.drive_count, id.sample_time, id.watchdog_timeout);
 
   node.start_dds();
-  dds::Writer<DriveState> states(node.participant(), dds::TopicTraits<DriveState>::kWriterProfile);
+  dds::Writer<DriveState> states(node.participant(),
+                                 dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
   dds::Reader<DriveCommand> commands(node.participant());
   node.wait_for_peers(states, 3);
   node.wait_for_peers(commands, 1);

@@ -31,7 +31,7 @@
 #include "loop/node_ports.hpp"
 #include "loop/sample_clock_loop.hpp"
 #include "loop/simulated_drives.hpp"
-#include "loop_setup.hpp"
+#include "run/run_setup.hpp"
 #include "sim/plant_config.hpp"
 
 namespace pgpc {
@@ -40,7 +40,7 @@ namespace {
 constexpr const char* kName = "plant_simulator";
 
 int run_plant(node::Node& node) {
-  LoopSetup setup = load_loop_setup(node.deploy().source);
+  RunSetup setup = make_run_setup(node.deploy());
   if (!node.command_line().config_file.empty()) {
     setup.plant = load_plant_config(node.command_line().config_file);
   }
@@ -61,8 +61,7 @@ int run_plant(node::Node& node) {
 
   node.start_dds();
   dds::Writer<DriveState> states(node.participant(),
-                                 config.lockstep ? "pgpc_drive_state_lockstep_writer"
-                                                 : dds::TopicTraits<DriveState>::kWriterProfile);
+                                 dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
   dds::Reader<DriveCommand> commands(node.participant());
   node.wait_for_peers(states, 3);    // the planner, the controller and the recorder
   node.wait_for_peers(commands, 1);  // the allocator
