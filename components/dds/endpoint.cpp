@@ -85,11 +85,10 @@ std::string with_partition(const std::string& partition) {
 
 /// Why Fast DDS may have refused an endpoint.
 std::string refusal(const ParticipantImpl& p) {
-  return p.options.security
-             ? "DDS Security: the permissions of this participant (" +
-                   p.options.security->permissions +
-                   ") do not allow it, or the Fast DDS log above says why"
-             : "the Fast DDS log above says why";
+  return p.options.security ? "DDS Security: the permissions of this participant (" +
+                                  p.options.security->permissions +
+                                  ") do not allow it, or the Fast DDS log above says why"
+                            : "the Fast DDS log above says why";
 }
 
 }  // namespace
@@ -128,9 +127,7 @@ WriterEndpoint::WriterEndpoint(Participant& participant, const TopicDescriptor& 
   }
 }
 
-WriterEndpoint::~WriterEndpoint() {
-  impl_->publisher->delete_datawriter(impl_->writer);
-}
+WriterEndpoint::~WriterEndpoint() { impl_->publisher->delete_datawriter(impl_->writer); }
 
 bool WriterEndpoint::write(const void* sample) noexcept {
   // DataWriter::write takes void* but only reads the sample.

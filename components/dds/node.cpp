@@ -11,8 +11,8 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdarg>
 #include <cstdio>
 #include <cstdlib>
@@ -107,8 +107,7 @@ bool is_clock_client(std::string_view name) noexcept {
 
 // ---------------------------------------------------------------------------------------------
 
-int run(const Component& component, int argc, char** argv,
-        const std::function<int(Node&)>& body) {
+int run(const Component& component, int argc, char** argv, const std::function<int(Node&)>& body) {
   dds::set_log_component(component.name);
   CommandLine cli;
   bool help = false;
@@ -153,8 +152,8 @@ int run(const Component& component, int argc, char** argv,
     // the plant for 98 ms on a machine under memory pressure). Only where the lock limit
     // allows all of it; MCL_FUTURE under a small limit would make later allocations fail.
     rlimit limit{};
-    const bool unlimited = ::getrlimit(RLIMIT_MEMLOCK, &limit) == 0 &&
-                           limit.rlim_cur == RLIM_INFINITY;
+    const bool unlimited =
+        ::getrlimit(RLIMIT_MEMLOCK, &limit) == 0 && limit.rlim_cur == RLIM_INFINITY;
     if ((::geteuid() == 0 || unlimited) && ::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
       dds::log_info("realtime: memory locked");
     } else {
@@ -248,9 +247,10 @@ void Node::start_dds() {
       throw ConfigError(deploy_.source + ": security.dir: " + e.what());
     }
   } else {
-    dds::log_warn("DDS Security is OFF (%s: security.enabled: false): any participant on domain "
-                  "%u can read every topic and command the robot",
-                  deploy_.source.c_str(), options.domain_id);
+    dds::log_warn(
+        "DDS Security is OFF (%s: security.enabled: false): any participant on domain "
+        "%u can read every topic and command the robot",
+        deploy_.source.c_str(), options.domain_id);
   }
   if (deploy_.discovery == "server") {
     options.discovery = dds::ParticipantOptions::Discovery::kServer;
@@ -292,8 +292,8 @@ dds::StatusPublisher& Node::status() {
 }
 
 std::chrono::milliseconds Node::startup_left() const {
-  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(startup_deadline_ -
-                                                                          Clock::now());
+  const auto left =
+      std::chrono::duration_cast<std::chrono::milliseconds>(startup_deadline_ - Clock::now());
   return std::max(left, std::chrono::milliseconds(0));
 }
 
@@ -320,8 +320,8 @@ void Node::wait_for_peers_impl(const char* topic, std::size_t count,
   }
   if (dds::stop_requested()) throw StopDuringStartup{};
   throw Fault("start-up timeout: " + std::string(topic) + " has not matched " +
-              std::to_string(count) + " peer(s) within " +
-              std::to_string(kStartupTimeout.count()) + " s");
+              std::to_string(count) + " peer(s) within " + std::to_string(kStartupTimeout.count()) +
+              " s");
 }
 
 void Node::ready() {
@@ -449,7 +449,8 @@ void Node::wait_until_ready(const std::vector<std::string>& names) {
 void Node::throttled_warn(Throttle& throttle, const char* text) noexcept {
   const std::int64_t now = dds::monotonic_ns();
   std::int64_t last = throttle.last_ns.load();
-  if ((last != 0 && now - last < 1000000000) || !throttle.last_ns.compare_exchange_strong(last, now)) {
+  if ((last != 0 && now - last < 1000000000) ||
+      !throttle.last_ns.compare_exchange_strong(last, now)) {
     throttle.skipped.fetch_add(1);
     return;
   }
@@ -560,9 +561,9 @@ void Node::write_stats(int exit_code) const {
                    json_string(dds::to_string(static_cast<dds::RtpsVerdict>(i))) + ": " +
                    count(rtps.by_verdict[i]);
     }
-    out.add_json("rtps_datagrams", "{\"accepted\": " + count(rtps.accepted()) + ", \"dropped\": " +
-                                       count(rtps.dropped()) + ", \"dropped_by_reason\": {" +
-                                       by_reason + "}}");
+    out.add_json("rtps_datagrams", "{\"accepted\": " + count(rtps.accepted()) +
+                                       ", \"dropped\": " + count(rtps.dropped()) +
+                                       ", \"dropped_by_reason\": {" + by_reason + "}}");
   }
   out.write(path);
 }

@@ -74,9 +74,9 @@ bool is_clock_client(std::string_view name) noexcept;
 /// Every component that joins DDS: the clock clients and the two clock owners. Each has its own
 /// identity and permissions (deploy/security/make_security) and its own status partition; a
 /// process listens to pgpc/status in the partitions of the others (status_readers.hpp).
-inline constexpr std::array<const char*, 6> kComponents = {
-    "trajectory_planner", "gpc_controller", "drive_allocator", "recorder", "plant_simulator",
-    "hardware_bridge"};
+inline constexpr std::array<const char*, 6> kComponents = {"trajectory_planner", "gpc_controller",
+                                                           "drive_allocator",    "recorder",
+                                                           "plant_simulator",    "hardware_bridge"};
 
 /// Start-up: peers matched and every client READY within this, else a fault naming what is
 /// missing.
@@ -94,8 +94,8 @@ inline constexpr std::chrono::milliseconds kPoll{100};
 inline constexpr std::chrono::seconds kPeerLostGrace{2};
 
 struct Component {
-  const char* name;     ///< process name: log prefix, status key, stats file name
-  const char* purpose;  ///< one or two lines for --help
+  const char* name;        ///< process name: log prefix, status key, stats file name
+  const char* purpose;     ///< one or two lines for --help
   bool has_config = true;  ///< false: --config is refused (the recorder has no file of its own)
   /// In realtime mode, run at SCHED_FIFO priority kRealtimePriority (every thread, Fast DDS's
   /// included, inherits it) with memory locked, when the process may (root, CAP_SYS_NICE,
@@ -111,7 +111,7 @@ struct CommandLine {
   std::string deploy_file;
   std::string config_file;  ///< empty: the deploy file's entry for this component
   std::optional<std::uint32_t> domain;
-  std::string out_dir;      ///< empty: no stats file
+  std::string out_dir;  ///< empty: no stats file
 };
 
 /// A run-time fault: run() publishes FAULT with the text, logs it and returns 1.
@@ -137,8 +137,7 @@ class Node;
 /// the signal handlers, loads the deploy file (bad: exit 3) and calls body. Maps what body
 /// throws to the exit codes: before ready(), any exception is a bad config (3); after it, a
 /// fault (1). Writes the stats file, then the Node goes (STOPPED on pgpc/status unless FAULT).
-int run(const Component& component, int argc, char** argv,
-        const std::function<int(Node&)>& body);
+int run(const Component& component, int argc, char** argv, const std::function<int(Node&)>& body);
 
 class Node {
  public:

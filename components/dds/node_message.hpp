@@ -58,7 +58,8 @@ bool accept_command(NodeT& node, std::uint64_t j, const std::vector<double>& tor
       return true;
     case CommandVerdict::kStale:
       ++stale;
-      node.drop("DriveCommand %llu during sample %llu: stale", static_cast<ull>(j), static_cast<ull>(k));
+      node.drop("DriveCommand %llu during sample %llu: stale", static_cast<ull>(j),
+                static_cast<ull>(k));
       return false;
     case CommandVerdict::kNotYetSent:
       node.drop("DriveCommand %llu during sample %llu: not yet sent", static_cast<ull>(j),

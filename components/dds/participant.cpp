@@ -18,8 +18,8 @@
 
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/log/Log.hpp>
@@ -106,13 +106,14 @@ void configure_discovery(const ParticipantOptions& options, fdds::DomainParticip
   if (options.discovery == ParticipantOptions::Discovery::kServer) {
     const auto colon = options.discovery_server.rfind(':');
     if (colon == std::string::npos) {
-      throw std::runtime_error("discovery server: expected IP:PORT, got \"" + options.discovery_server + "\"");
+      throw std::runtime_error("discovery server: expected IP:PORT, got \"" +
+                               options.discovery_server + "\"");
     }
     rtps::RemoteServerAttributes server;
     server.ReadguidPrefix(kDiscoveryServerPrefix);
-    server.metatrafficUnicastLocatorList.push_back(
-        udp_locator(options.discovery_server.substr(0, colon),
-                    static_cast<std::uint32_t>(std::stoul(options.discovery_server.substr(colon + 1)))));
+    server.metatrafficUnicastLocatorList.push_back(udp_locator(
+        options.discovery_server.substr(0, colon),
+        static_cast<std::uint32_t>(std::stoul(options.discovery_server.substr(colon + 1)))));
     builtin.discovery_config.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
     builtin.discovery_config.m_DiscoveryServers.push_back(server);
   } else if (options.discovery == ParticipantOptions::Discovery::kPeers) {
@@ -163,8 +164,7 @@ void check_security_files(const SecurityFiles& files) {
       problem = "not readable";
     }
     if (!problem.empty()) {
-      throw std::runtime_error("DDS Security: " + std::string(what) + " " + *path + ": " +
-                               problem +
+      throw std::runtime_error("DDS Security: " + std::string(what) + " " + *path + ": " + problem +
                                " (deploy/security/make_security DIR makes the files of a "
                                "deployment)");
     }
@@ -252,7 +252,8 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
   namespace rtps = eprosima::fastdds::rtps;
   auto& transport = qos.transport();
   auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
-  if (options.discovery == ParticipantOptions::Discovery::kPeers) udp->maxInitialPeersRange = kPeerParticipantIds;
+  if (options.discovery == ParticipantOptions::Discovery::kPeers)
+    udp->maxInitialPeersRange = kPeerParticipantIds;
   udp->sendBufferSize = transport.send_socket_buffer_size;
   udp->receiveBufferSize = transport.listen_socket_buffer_size;
   udp->interfaceWhiteList = options.interfaces;
@@ -331,8 +332,7 @@ void AuthenticationWatch::onParticipantAuthentication(
     }
   }
   if (info.status == Info::UNAUTHORIZED_PARTICIPANT) {
-    log_warn("DDS Security: refused participant \"%s\": its authentication failed",
-             name.c_str());
+    log_warn("DDS Security: refused participant \"%s\": its authentication failed", name.c_str());
   }
 }
 
@@ -427,8 +427,8 @@ const ParticipantOptions& Participant::options() const noexcept { return impl_->
 
 RtpsCounts Participant::rtps_counts() const noexcept { return impl_->rtps_counters->snapshot(); }
 
-std::vector<std::string> Participant::unauthenticated_peers(
-    const std::vector<std::string>& names, std::chrono::milliseconds after) const {
+std::vector<std::string> Participant::unauthenticated_peers(const std::vector<std::string>& names,
+                                                            std::chrono::milliseconds after) const {
   if (!impl_->authentication) return {};
   return impl_->authentication->unauthenticated(names, after);
 }

@@ -10,8 +10,8 @@
 //
 // Waiting: a Fast DDS WaitSet with a ReadCondition (any unread sample) and the process-wide
 // stop GuardCondition (shutdown.hpp) attached; no listener callback runs in a Fast DDS
-// thread, and a signal or request_stop() wakes the wait at once. take() deserializes into the caller's
-// object (DataReader::take_next_sample); with capacity reserved by make_sample() neither
+// thread, and a signal or request_stop() wakes the wait at once. take() deserializes into the
+// caller's object (DataReader::take_next_sample); with capacity reserved by make_sample() neither
 // wait() nor take() allocates (tests/integration/dds_allocation_test.cpp).
 //
 // One thread per Reader: take() and wait() share the Reader's SampleInfo and WaitSet.

@@ -51,9 +51,8 @@ WaitResult StatusReaders::wait(std::chrono::nanoseconds timeout) noexcept {
   const eprosima::fastrtps::Duration_t duration(
       static_cast<std::int32_t>(seconds.count()),
       static_cast<std::uint32_t>((timeout - seconds).count()));
-  const ReturnCode_t rc =
-      impl_->wait_set.wait(impl_->active, timeout.count() > 0 ? duration
-                                                              : eprosima::fastrtps::Duration_t(0, 0));
+  const ReturnCode_t rc = impl_->wait_set.wait(
+      impl_->active, timeout.count() > 0 ? duration : eprosima::fastrtps::Duration_t(0, 0));
   if (stop_requested()) return WaitResult::kStopped;
   if (rc == ReturnCode_t::RETCODE_TIMEOUT) return WaitResult::kTimeout;
   if (rc != ReturnCode_t::RETCODE_OK) return WaitResult::kError;

@@ -55,8 +55,8 @@ struct TopicTraits<ReferenceWindow> {
   static const detail::TopicDescriptor& descriptor() noexcept;
   static bool within_bounds(const ReferenceWindow& m) noexcept {
     return m.w().size() <= bounds::kMaxWindow && m.v().size() <= bounds::kMaxWindow &&
-           m.pose().size() <= bounds::kMaxDof &&
-           m.velocity().size() <= bounds::kMaxDof && m.acceleration().size() <= bounds::kMaxDof;
+           m.pose().size() <= bounds::kMaxDof && m.velocity().size() <= bounds::kMaxDof &&
+           m.acceleration().size() <= bounds::kMaxDof;
   }
   static void reserve(ReferenceWindow& m) {
     m.w().reserve(bounds::kMaxWindow);

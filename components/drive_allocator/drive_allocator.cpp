@@ -28,15 +28,15 @@
 namespace pgpc {
 namespace {
 
-static_assert(static_cast<std::uint32_t>(AllocationStatus::kSkipped) == kAllocationSkipped,
-              "the skipped allocation status is the wire's kAllocationSkipped (idl/drive_command.idl)");
+static_assert(
+    static_cast<std::uint32_t>(AllocationStatus::kSkipped) == kAllocationSkipped,
+    "the skipped allocation status is the wire's kAllocationSkipped (idl/drive_command.idl)");
 
 using dds::TakeResult;
 using dds::WaitResult;
 using node::as_vector;
 using node::valid_sequence;
 using ull = unsigned long long;
-
 
 /// "1+4" for the drives of a bit mask, into buf (no allocation).
 void drive_list(std::uint32_t mask, char* buf, std::size_t size) noexcept {
@@ -84,21 +84,23 @@ int run_allocator(node::Node& node) {
                   static_cast<ull>(next));
         continue;
       }
-      if (force.design() != design || force.solver_status() > static_cast<std::uint32_t>(kLastControllerStatus)) {
+      if (force.design() != design ||
+          force.solver_status() > static_cast<std::uint32_t>(kLastControllerStatus)) {
         node.drop("GeneralizedForce %llu: other design or unknown solver_status %u",
                   static_cast<ull>(k), static_cast<unsigned>(force.solver_status()));
         continue;
       }
       const bool usable_input = usable(static_cast<ControllerStatus>(force.solver_status()));
-      if (usable_input && (!valid_sequence(force.u(), n_u) || !valid_sequence(force.pose_estimate(), n))) {
+      if (usable_input &&
+          (!valid_sequence(force.u(), n_u) || !valid_sequence(force.pose_estimate(), n))) {
         node.drop("GeneralizedForce %llu: u not %d or pose not %d finite values",
                   static_cast<ull>(k), n_u, n);
         continue;
       }
       node.running();
       // Without usable control the stage skips: zero torque, kAllocationSkipped on the wire.
-      stage.step(static_cast<ControllerStatus>(force.solver_status()), as_vector(force.pose_estimate()),
-                 as_vector(force.u()), result);
+      stage.step(static_cast<ControllerStatus>(force.solver_status()),
+                 as_vector(force.pose_estimate()), as_vector(force.u()), result);
       node::assign(command.torque(), result.allocation.torque);
       node::assign(command.fm(), result.FM);
       command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
@@ -106,9 +108,10 @@ int run_allocator(node::Node& node) {
       if (result.allocation.lost_sign != 0) {
         char drives[64];
         drive_list(result.allocation.lost_sign, drives, sizeof drives);
-        node.warn_throttled("DriveCommand %llu: antibacklash: drive(s) %s (0-based) below their "
-                            "sign margin (smallest margin %.3g N m)",
-                            static_cast<ull>(k), drives, result.allocation.min_margin);
+        node.warn_throttled(
+            "DriveCommand %llu: antibacklash: drive(s) %s (0-based) below their "
+            "sign margin (smallest margin %.3g N m)",
+            static_cast<ull>(k), drives, result.allocation.min_margin);
       }
       command.sample(k);
       command.state_stamp_ns(force.state_stamp_ns());
@@ -126,7 +129,8 @@ int run_allocator(node::Node& node) {
 }  // namespace pgpc
 
 int main(int argc, char** argv) {
-  return pgpc::node::run({"drive_allocator", "The drive allocator (17): GeneralizedForce k in, "
-                                             "DriveCommand k (drive torques) out."},
+  return pgpc::node::run({"drive_allocator",
+                          "The drive allocator (17): GeneralizedForce k in, "
+                          "DriveCommand k (drive torques) out."},
                          argc, argv, pgpc::run_allocator);
 }

@@ -68,9 +68,9 @@ inline constexpr int kDropReasonCount = 17;
 const char* to_string(DropReason reason) noexcept;
 
 struct EmulatorStats {
-  std::uint64_t datagrams = 0;      ///< every datagram received
-  std::uint64_t target_frames = 0;  ///< accepted and run (= plant samples)
-  std::uint64_t actual_frames = 0;  ///< answers built (before reply injections)
+  std::uint64_t datagrams = 0;          ///< every datagram received
+  std::uint64_t target_frames = 0;      ///< accepted and run (= plant samples)
+  std::uint64_t actual_frames = 0;      ///< answers built (before reply injections)
   std::uint64_t identity_requests = 0;  ///< with a valid MAC (each made a pending session)
   std::uint64_t sessions = 0;           ///< pending sessions that became the active one
   std::uint64_t control_messages = 0;

@@ -161,20 +161,19 @@ EmulatorSetup load_emulator_setup(const std::string& deploy_file, const std::str
   s.config.plant = plant_file;
   s.plant = load_plant_config(plant_file);
   if (s.config.key_file.empty()) {
-    s.config.key_file = drive_protocol::find_deployment_key(
-        config_file.empty() ? deploy_file : config_file);
+    s.config.key_file =
+        drive_protocol::find_deployment_key(config_file.empty() ? deploy_file : config_file);
     if (s.config.key_file.empty()) {
       throw ConfigError((config_file.empty() ? deploy_file : config_file) +
-                        ": key_file: not given, and no " +
-                        drive_protocol::kDeploymentKeyPath +
+                        ": key_file: not given, and no " + drive_protocol::kDeploymentKeyPath +
                         " above this file (make one with deploy/drive_link_key)");
     }
   }
   try {
     s.key = drive_protocol::load_link_key(s.config.key_file);
   } catch (const std::invalid_argument& e) {
-    throw ConfigError((config_file.empty() ? deploy_file : config_file) + ": key_file: " +
-                      e.what());
+    throw ConfigError((config_file.empty() ? deploy_file : config_file) +
+                      ": key_file: " + e.what());
   }
 
   if (s.config.initial_pose) {

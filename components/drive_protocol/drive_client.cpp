@@ -18,8 +18,7 @@ bool differs(double a, double b, double tolerance) noexcept {
 std::string identity_mismatch(const IdentityReply& reply, const ExpectedDrives& expected) {
   char text[256];
   if (reply.drive_count != expected.drive_count) {
-    std::snprintf(text, sizeof text,
-                  "drive count differs: the drives report %d, the robot has %d",
+    std::snprintf(text, sizeof text, "drive count differs: the drives report %d, the robot has %d",
                   reply.drive_count, expected.drive_count);
     return text;
   }
@@ -196,7 +195,8 @@ int DriveClient::first_with_fault() const noexcept {
 
 int DriveClient::first_not_running() const noexcept {
   for (int i = 0; i < m_; ++i) {
-    if (drive(i).state != DriveState::kOperationEnabled || drive(i).fault_code != FaultCode::kNone) {
+    if (drive(i).state != DriveState::kOperationEnabled ||
+        drive(i).fault_code != FaultCode::kNone) {
       return i;
     }
   }

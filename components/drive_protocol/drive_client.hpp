@@ -45,13 +45,13 @@ std::string identity_mismatch(const IdentityReply& reply, const ExpectedDrives& 
 
 /// Every counter of the bridge's side of the link, in one place (the stats file's figures).
 struct DriveClientCounters {
-  std::uint64_t frames_sent = 0;      ///< datagrams handed to the socket successfully
+  std::uint64_t frames_sent = 0;  ///< datagrams handed to the socket successfully
   std::uint64_t send_errors = 0;
-  std::uint64_t datagrams = 0;        ///< every datagram received
-  std::uint64_t receive_errors = 0;   ///< the socket failed (not a datagram)
-  std::uint64_t actual_accepted = 0;  ///< actual frames answering the awaited target frame
-  std::uint64_t identity_replies = 0; ///< accepted (answering the pending request)
-  std::uint64_t dropped_foreign = 0;  ///< from another address than the drives'
+  std::uint64_t datagrams = 0;         ///< every datagram received
+  std::uint64_t receive_errors = 0;    ///< the socket failed (not a datagram)
+  std::uint64_t actual_accepted = 0;   ///< actual frames answering the awaited target frame
+  std::uint64_t identity_replies = 0;  ///< accepted (answering the pending request)
+  std::uint64_t dropped_foreign = 0;   ///< from another address than the drives'
   std::uint64_t dropped_crc = 0;
   std::uint64_t dropped_invalid = 0;  ///< header, size, values, drive count, type
   std::uint64_t dropped_duplicate = 0;
@@ -103,7 +103,9 @@ class DriveClient {
   /// The session's key (tests and tools seal frames of their own with it).
   const MacKey& session_key() const noexcept { return session_key_; }
   /// Drive i as the last accepted actual frame showed it.
-  const DriveActual& drive(int i) const noexcept { return actual_.drives[static_cast<std::size_t>(i)]; }
+  const DriveActual& drive(int i) const noexcept {
+    return actual_.drives[static_cast<std::size_t>(i)];
+  }
   /// The last accepted actual frame (valid after the first kActual).
   const ActualFrame& actual() const noexcept { return actual_; }
 

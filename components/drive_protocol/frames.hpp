@@ -29,9 +29,9 @@
 namespace pgpc::drive_protocol {
 
 inline constexpr std::uint32_t kMagic = 0x43504750u;  ///< the bytes 'P' 'G' 'P' 'C' on the wire
-inline constexpr std::uint8_t kProtocolVersion = 2;  ///< 2: sessions and a MAC on every frame
-inline constexpr int kMaxDrives = 8;               ///< = pgpc::kMaxArms
-inline constexpr std::size_t kRobotNameSize = 32;  ///< NUL-padded, at most 31 characters
+inline constexpr std::uint8_t kProtocolVersion = 2;   ///< 2: sessions and a MAC on every frame
+inline constexpr int kMaxDrives = 8;                  ///< = pgpc::kMaxArms
+inline constexpr std::size_t kRobotNameSize = 32;     ///< NUL-padded, at most 31 characters
 
 enum class FrameType : std::uint8_t {
   kTarget = 1,           ///< bridge -> drives, once per cycle: controlword + torque per drive
@@ -51,7 +51,7 @@ inline constexpr std::size_t kTargetDriveSize = 12;
 inline constexpr std::size_t kActualPrefixSize = 16;
 inline constexpr std::size_t kActualDriveSize = 32;
 inline constexpr std::size_t kIdentityRequestBodySize = kNonceSize;  ///< the bridge's nonce
-inline constexpr std::size_t kIdentityPrefixSize = 72;  ///< with the drives' nonce
+inline constexpr std::size_t kIdentityPrefixSize = 72;               ///< with the drives' nonce
 inline constexpr std::size_t kIdentityDriveSize = 16;
 inline constexpr std::size_t kControlBodySize = 16;
 

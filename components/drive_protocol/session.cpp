@@ -10,8 +10,8 @@
 
 #include <cctype>
 #include <cstdio>
-#include <filesystem>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -90,8 +90,7 @@ bool verify_mac(const MacKey& key, const std::uint8_t* frame, std::size_t size) 
 
 LinkKey derive_key(const LinkKey& psk, const char* label) noexcept {
   const MacKey k(psk);
-  const Digest d =
-      k.compute(reinterpret_cast<const std::uint8_t*>(label), std::strlen(label));
+  const Digest d = k.compute(reinterpret_cast<const std::uint8_t*>(label), std::strlen(label));
   LinkKey out{};
   std::memcpy(out.data(), d.data(), out.size());
   return out;
@@ -100,7 +99,7 @@ LinkKey derive_key(const LinkKey& psk, const char* label) noexcept {
 LinkKey derive_session_key(const LinkKey& psk, const Nonce& bridge, const Nonce& drives) noexcept {
   static constexpr char kLabel[] = "pgpc drive link v2 session";
   std::array<std::uint8_t, sizeof kLabel + 2 * kNonceSize> input{};  // label, 0x00, N_b, N_d
-  std::memcpy(input.data(), kLabel, sizeof kLabel);  // its NUL is the separator
+  std::memcpy(input.data(), kLabel, sizeof kLabel);                  // its NUL is the separator
   std::memcpy(input.data() + sizeof kLabel, bridge.data(), kNonceSize);
   std::memcpy(input.data() + sizeof kLabel + kNonceSize, drives.data(), kNonceSize);
   const Digest d = MacKey(psk).compute(input.data(), input.size());
@@ -144,8 +143,7 @@ LinkKey load_link_key(const std::string& file) {
   for (std::size_t i = 0; i < kKeySize; ++i) {
     const auto hex = [&](char c) -> int {
       if (!std::isxdigit(static_cast<unsigned char>(c))) fail("not a hexadecimal digit in the key");
-      return std::isdigit(static_cast<unsigned char>(c)) ? c - '0'
-                                                         : std::tolower(c) - 'a' + 10;
+      return std::isdigit(static_cast<unsigned char>(c)) ? c - '0' : std::tolower(c) - 'a' + 10;
     };
     key[i] = static_cast<std::uint8_t>(hex(text[2 * i]) * 16 + hex(text[2 * i + 1]));
     nonzero = nonzero || key[i] != 0;

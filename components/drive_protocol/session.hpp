@@ -21,9 +21,9 @@
 
 namespace pgpc::drive_protocol {
 
-inline constexpr std::size_t kKeySize = 32;    ///< pre-shared and derived keys [bytes]
-inline constexpr std::size_t kNonceSize = 16;  ///< session nonces [bytes]
-inline constexpr std::size_t kMacSize = 16;    ///< HMAC-SHA256 truncated to this [bytes]
+inline constexpr std::size_t kKeySize = 32;     ///< pre-shared and derived keys [bytes]
+inline constexpr std::size_t kNonceSize = 16;   ///< session nonces [bytes]
+inline constexpr std::size_t kMacSize = 16;     ///< HMAC-SHA256 truncated to this [bytes]
 inline constexpr std::size_t kDigestSize = 32;  ///< SHA-256
 
 using LinkKey = std::array<std::uint8_t, kKeySize>;

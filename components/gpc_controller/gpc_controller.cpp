@@ -28,8 +28,8 @@
 #include <cstdint>
 
 #include "control/controller_config.hpp"
-#include "control/supervision.hpp"
 #include "control/path_controller.hpp"
+#include "control/supervision.hpp"
 #include "dds/node.hpp"
 #include "dds/node_message.hpp"
 #include "reference_ring.hpp"
@@ -47,7 +47,8 @@ using ull = unsigned long long;
 int run_controller(node::Node& node) {
   const DeployConfig& deploy = node.deploy();
   const RobotModel model(load_robot_description(deploy.robot));
-  const ControllerConfig config = load_controller_config(node.config_file(deploy.controller), model);
+  const ControllerConfig config =
+      load_controller_config(node.config_file(deploy.controller), model);
   PathController controller;
   controller.configure(model, config.gpc, deploy.Ts);
   const int m = model.arm_count();
@@ -76,9 +77,9 @@ int run_controller(node::Node& node) {
   force.design(config.gpc.design == Design::kTwoStep ? DESIGN_TWO_STEP : DESIGN_DIRECT);
   ControllerOutput out;
 
-  node.wait_for_peers(states, 1);      // the plant
-  node.wait_for_peers(windows, 1);     // the planner
-  node.wait_for_peers(forces, 2);      // the allocator and the recorder
+  node.wait_for_peers(states, 1);   // the plant
+  node.wait_for_peers(windows, 1);  // the planner
+  node.wait_for_peers(forces, 2);   // the allocator and the recorder
   node.ready();
 
   std::uint64_t next = 0;  // samples below this are stale
@@ -162,7 +163,8 @@ int run_controller(node::Node& node) {
 }  // namespace pgpc
 
 int main(int argc, char** argv) {
-  return pgpc::node::run({"gpc_controller", "The GPC path controller: DriveState k and "
-                                            "ReferenceWindow k in, GeneralizedForce k out."},
+  return pgpc::node::run({"gpc_controller",
+                          "The GPC path controller: DriveState k and "
+                          "ReferenceWindow k in, GeneralizedForce k out."},
                          argc, argv, pgpc::run_controller);
 }

@@ -128,8 +128,8 @@ int run_bridge(node::Node& node) {
                 id.version_patch, id.drive_count, id.sample_time, id.watchdog_timeout);
 
   node.start_dds();
-  dds::Writer<DriveState> states(node.participant(),
-                                 dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
+  dds::Writer<DriveState> states(
+      node.participant(), dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
   dds::Reader<DriveCommand> commands(node.participant());
   node.wait_for_peers(states, 3);
   node.wait_for_peers(commands, 1);
@@ -180,8 +180,8 @@ int run_bridge(node::Node& node) {
 }  // namespace pgpc
 
 int main(int argc, char** argv) {
-  return pgpc::node::run(
-      {pgpc::kName, "The robot's drives over the drive protocol (UDP), owner of the sample "
-                    "clock: DriveCommand k in, DriveState k out."},
-      argc, argv, pgpc::run_bridge);
+  return pgpc::node::run({pgpc::kName,
+                          "The robot's drives over the drive protocol (UDP), owner of the sample "
+                          "clock: DriveCommand k in, DriveState k out."},
+                         argc, argv, pgpc::run_bridge);
 }

@@ -14,7 +14,8 @@ BridgeConfig load_bridge_config(const std::string& file) {
   c.drives = root.text("drives", c.drives);
   c.local = root.text("local", c.local);
   drive_protocol::Endpoint e;
-  if (!drive_protocol::parse_endpoint(c.drives, e)) root.fail("drives", "expected ADDR:PORT (IPv4)");
+  if (!drive_protocol::parse_endpoint(c.drives, e))
+    root.fail("drives", "expected ADDR:PORT (IPv4)");
   if (!drive_protocol::parse_endpoint(c.local, e)) root.fail("local", "expected ADDR:PORT (IPv4)");
   c.link_timeout = root.positive("link_timeout", c.link_timeout);
   c.handshake_timeout = root.positive("handshake_timeout", c.handshake_timeout);

@@ -8,8 +8,7 @@ NodePorts::NodePorts(node::Node& node, dds::Writer<DriveState>& states,
                      dds::Reader<DriveCommand>& commands, int m)
     : node_(node), states_(states), commands_(commands), m_(m) {}
 
-void NodePorts::publish_state(std::uint64_t k, const DriveReading& reading,
-                              std::int64_t stamp_ns) {
+void NodePorts::publish_state(std::uint64_t k, const DriveReading& reading, std::int64_t stamp_ns) {
   state_.sample(k);
   node::assign(state_.q1(), reading.q1);
   node::assign(state_.dq1(), reading.dq1);

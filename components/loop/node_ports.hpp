@@ -15,11 +15,10 @@ namespace pgpc::loop {
 class NodePorts final : public LoopPorts {
  public:
   /// m: the drives a valid command carries torques for. The endpoints outlive this.
-  NodePorts(node::Node& node, dds::Writer<DriveState>& states,
-            dds::Reader<DriveCommand>& commands, int m);
+  NodePorts(node::Node& node, dds::Writer<DriveState>& states, dds::Reader<DriveCommand>& commands,
+            int m);
 
-  void publish_state(std::uint64_t k, const DriveReading& reading,
-                     std::int64_t stamp_ns) override;
+  void publish_state(std::uint64_t k, const DriveReading& reading, std::int64_t stamp_ns) override;
   Wait wait_command(std::int64_t timeout_ns) override;
   bool take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque, bool& skipped) override;
   void deadline_miss() noexcept override { node_.status().count_deadline_miss(); }

@@ -125,9 +125,8 @@ void ProtocolDrives::handshake(const std::string& against) {
   const int i = client_.first_with_fault();
   if (i >= 0) {
     const dp::DriveActual& d = client_.drive(i);
-    throw LinkError("drive " + std::to_string(i) + " (0-based) reports " +
-                    dp::to_string(d.state) + " with fault code " +
-                    hex(static_cast<std::uint16_t>(d.fault_code)) + " (" +
+    throw LinkError("drive " + std::to_string(i) + " (0-based) reports " + dp::to_string(d.state) +
+                    " with fault code " + hex(static_cast<std::uint16_t>(d.fault_code)) + " (" +
                     dp::to_string(d.fault_code) +
                     ") at start: refusing to run; reset the drive first");
   }
@@ -147,8 +146,8 @@ void ProtocolDrives::enable() {
     if (clock_->stop_requested()) throw LinkError("stopped while enabling the drives");
     if (clock_->now_ns() > deadline) {
       throw LinkError("enable: the drives did not reach operation-enabled within " +
-                      std::to_string(config_.handshake_timeout) + " s (states: " +
-                      drive_states() + ")");
+                      std::to_string(config_.handshake_timeout) + " s (states: " + drive_states() +
+                      ")");
     }
     const int i = client_.first_in_fault();
     if (i >= 0) {
@@ -304,8 +303,7 @@ void ProtocolDrives::report(const StatFn& stat) const {
   }
   for (int i = 0; i < client_.drive_count(); ++i) {
     stat("final_state_drive_" + std::to_string(i), static_cast<double>(client_.drive(i).state));
-    stat("final_code_drive_" + std::to_string(i),
-         static_cast<double>(client_.drive(i).fault_code));
+    stat("final_code_drive_" + std::to_string(i), static_cast<double>(client_.drive(i).fault_code));
   }
 }
 

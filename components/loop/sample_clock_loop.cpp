@@ -42,8 +42,8 @@ void SampleClockLoop::record(std::vector<double>& v, double value) noexcept {
 
 LoopOutcome SampleClockLoop::run(Clock& clock, DriveBackend& backend, LoopPorts& ports) {
   const std::int64_t start = clock.now_ns();
-  const LoopOutcome outcome = config_.lockstep ? run_lockstep(clock, backend, ports)
-                                               : run_realtime(clock, backend, ports);
+  const LoopOutcome outcome =
+      config_.lockstep ? run_lockstep(clock, backend, ports) : run_realtime(clock, backend, ports);
   stats_.wall_s = static_cast<double>(clock.now_ns() - start) * 1e-9;
   return outcome;
 }

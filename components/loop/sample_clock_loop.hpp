@@ -63,20 +63,19 @@ class LoopPorts : public FaultSink {
   /// `skipped` = it carries no usable control. Invalid and stale ones are dropped and counted
   /// by the port, and so is any after the first valid one for k (nothing displaces the
   /// genuine command). False when none is left.
-  virtual bool take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque,
-                            bool& skipped) = 0;
+  virtual bool take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque, bool& skipped) = 0;
   virtual void deadline_miss() noexcept = 0;
 };
 
 struct LoopConfig {
   bool lockstep = false;
-  std::uint64_t samples = 0;              ///< K
-  std::int64_t period_ns = 0;             ///< Ts
-  std::int64_t command_timeout_ns = 0;    ///< realtime watchdog
-  double command_window = 1.0;            ///< realtime: command k awaited until t_k + this Ts
-  std::int64_t start_delay_ns = 0;        ///< realtime: t_0 = now + this
-  std::int64_t lockstep_timeout_ns = 0;   ///< lockstep: no command for k within this: give up
-  std::int64_t poll_ns = 100000000;       ///< lockstep: wait slices (stop requests are seen)
+  std::uint64_t samples = 0;             ///< K
+  std::int64_t period_ns = 0;            ///< Ts
+  std::int64_t command_timeout_ns = 0;   ///< realtime watchdog
+  double command_window = 1.0;           ///< realtime: command k awaited until t_k + this Ts
+  std::int64_t start_delay_ns = 0;       ///< realtime: t_0 = now + this
+  std::int64_t lockstep_timeout_ns = 0;  ///< lockstep: no command for k within this: give up
+  std::int64_t poll_ns = 100000000;      ///< lockstep: wait slices (stop requests are seen)
 };
 
 enum class LoopOutcome : std::uint8_t {
@@ -93,7 +92,7 @@ struct LoopStats {
   std::vector<double> step_us;       ///< realtime: backend step
   std::uint64_t commands = 0;        ///< valid commands taken (latency_us holds at most K)
   std::uint64_t deadline_misses = 0;
-  std::uint64_t overruns = 0;  ///< realtime: periods the owner itself woke more than Ts late
+  std::uint64_t overruns = 0;     ///< realtime: periods the owner itself woke more than Ts late
   std::uint64_t last_sample = 0;  ///< the sample being served when run() returned
   double wall_s = 0.0;            ///< first sample to the return of run() [s]
   bool safe_state = false;

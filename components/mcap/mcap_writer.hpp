@@ -63,9 +63,9 @@ namespace pgpc::mcap {
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc = 0) noexcept;
 
 struct WriterOptions {
-  std::string profile;                  ///< Header.profile ("" = none of the well-known ones)
-  std::string library = "pgpc mcap";    ///< Header.library
-  std::size_t chunk_size = 1u << 20;    ///< a chunk is written once its records reach this
+  std::string profile;                ///< Header.profile ("" = none of the well-known ones)
+  std::string library = "pgpc mcap";  ///< Header.library
+  std::size_t chunk_size = 1u << 20;  ///< a chunk is written once its records reach this
 };
 
 class Writer {
@@ -138,12 +138,12 @@ class Writer {
   bool closed_ = false;
   bool close_result_ = false;
   std::uint64_t position_ = 0;
-  std::uint32_t crc_ = 0;  ///< of the data section, then of the summary on
-  std::vector<SchemaInfo> schemas_;  ///< id = index + 1
+  std::uint32_t crc_ = 0;              ///< of the data section, then of the summary on
+  std::vector<SchemaInfo> schemas_;    ///< id = index + 1
   std::vector<ChannelInfo> channels_;  ///< id = index
   std::vector<MetadataIndex> metadata_;
   std::vector<ChunkIndex> chunks_;
-  std::vector<std::uint8_t> chunk_;  ///< the open chunk's records
+  std::vector<std::uint8_t> chunk_;   ///< the open chunk's records
   std::vector<std::uint8_t> record_;  ///< scratch for one record
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
   std::uint64_t message_count_ = 0, start_time_ = 0, end_time_ = 0;

@@ -14,8 +14,8 @@
 #include <cstring>
 #include <exception>
 #include <filesystem>
-#include <stdexcept>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,7 +50,8 @@ std::string deploy_json(const pgpc::RunSetup& setup) {
   using pgpc::json_string;
   const pgpc::DeployConfig& d = setup.deploy;
   const auto path = [](const std::string& p) {
-    return p.empty() ? std::string("null") : json_string(std::filesystem::absolute(p).lexically_normal().string());
+    return p.empty() ? std::string("null")
+                     : json_string(std::filesystem::absolute(p).lexically_normal().string());
   };
   std::string peers;
   for (const std::string& peer : d.discovery_peers) {
@@ -58,7 +59,8 @@ std::string deploy_json(const pgpc::RunSetup& setup) {
   }
   std::ostringstream out;
   out << "{\n  \"name\": " << json_string(d.name) << ",\n  \"source\": " << path(d.source)
-      << ",\n  \"Ts\": " << json_number(d.Ts) << ",\n  \"timing\": " << json_string(pgpc::to_string(d.timing))
+      << ",\n  \"Ts\": " << json_number(d.Ts)
+      << ",\n  \"timing\": " << json_string(pgpc::to_string(d.timing))
       << ",\n  \"command_timeout\": " << json_number(d.command_timeout)
       << ",\n  \"domain_id\": " << d.domain_id << ",\n  \"transport\": " << json_string(d.transport)
       << ",\n  \"discovery\": {\"mode\": " << json_string(d.discovery) << ", \"server\": "
@@ -68,7 +70,8 @@ std::string deploy_json(const pgpc::RunSetup& setup) {
       << ",\n  \"security\": {\"enabled\": " << (d.security.enabled ? "true" : "false")
       << ", \"dir\": " << path(d.security.dir) << "}"
       << ",\n  \"qos_profiles\": " << path(d.qos_profiles) << ",\n  \"robot\": " << path(d.robot)
-      << ",\n  \"trajectory\": " << path(d.trajectory) << ",\n  \"controller\": " << path(d.controller)
+      << ",\n  \"trajectory\": " << path(d.trajectory)
+      << ",\n  \"controller\": " << path(d.controller)
       << ",\n  \"allocator\": " << path(d.allocator)
       << ",\n  \"plant_component\": " << json_string(pgpc::to_string(d.plant_component))
       << ",\n  \"plant\": " << path(d.plant) << ",\n  \"plant_robot\": " << path(d.plant_robot)
@@ -114,14 +117,16 @@ void write_law_comparison(const std::string& path, const pgpc::LoopResult::LawCo
       << ",\n  \"classical_p50_us\": " << percentile(c.classical_us, 0.5)
       << ",\n  \"square_root_p50_us\": " << percentile(c.square_root_us, 0.5)
       << ",\n  \"max_dense_relative_difference\": " << percentile(c.dense_difference, 1.0)
-      << ",\n  \"square_root_dense_p50_us\": " << percentile(c.square_root_dense_us, 0.5) << "\n}\n";
-  std::printf("  laws: max |u_classical - u_root|/|u_root| = %.3g (median %.3g), max cond(H) = %.3g;\n"
-              "        max |u_root,dense - u_root|/|u_root| = %.3g;\n"
-              "        classical %.1f us, square root %.1f us (dense QR %.1f us) per solve (p50)\n",
-              percentile(c.relative_difference, 1.0), percentile(c.relative_difference, 0.5),
-              percentile(c.condition, 1.0), percentile(c.dense_difference, 1.0),
-              percentile(c.classical_us, 0.5), percentile(c.square_root_us, 0.5),
-              percentile(c.square_root_dense_us, 0.5));
+      << ",\n  \"square_root_dense_p50_us\": " << percentile(c.square_root_dense_us, 0.5)
+      << "\n}\n";
+  std::printf(
+      "  laws: max |u_classical - u_root|/|u_root| = %.3g (median %.3g), max cond(H) = %.3g;\n"
+      "        max |u_root,dense - u_root|/|u_root| = %.3g;\n"
+      "        classical %.1f us, square root %.1f us (dense QR %.1f us) per solve (p50)\n",
+      percentile(c.relative_difference, 1.0), percentile(c.relative_difference, 0.5),
+      percentile(c.condition, 1.0), percentile(c.dense_difference, 1.0),
+      percentile(c.classical_us, 0.5), percentile(c.square_root_us, 0.5),
+      percentile(c.square_root_dense_us, 0.5));
   pgpc::write_file_atomically(path, out.str());
 }
 
@@ -132,8 +137,9 @@ std::string limit_text(const pgpc::RunSummary& s) {
     std::snprintf(text, sizeof text, "never");
   } else {
     std::snprintf(text, sizeof text, "in %lld of %lld samples (%.1f %%)", s.limit_hit_samples,
-                  s.samples, 100.0 * static_cast<double>(s.limit_hit_samples) /
-                                 static_cast<double>(std::max(s.samples, 1LL)));
+                  s.samples,
+                  100.0 * static_cast<double>(s.limit_hit_samples) /
+                      static_cast<double>(std::max(s.samples, 1LL)));
   }
   std::string out = text;
   if (s.sign_infeasible_samples > 0) {
@@ -163,7 +169,8 @@ int main(int argc, char** argv) {
     } else if (a == "--print-deploy") {
       print_deploy = true;
     } else {
-      std::fprintf(stderr, "[gpc_offline] unknown or incomplete argument '%s'\n%s", a.c_str(), kUsage);
+      std::fprintf(stderr, "[gpc_offline] unknown or incomplete argument '%s'\n%s", a.c_str(),
+                   kUsage);
       return 2;
     }
   }
@@ -191,7 +198,9 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(out_dir);
     pgpc::OfflineLoop loop(setup, compare);
     const pgpc::LoopResult r = loop.run([&](long long k, long long K, double err) {
-      if (!quiet) std::fprintf(stderr, "\r[gpc_offline] sample %lld of %lld, max error %.3g um   ", k, K, err * 1e6);
+      if (!quiet)
+        std::fprintf(stderr, "\r[gpc_offline] sample %lld of %lld, max error %.3g um   ", k, K,
+                     err * 1e6);
     });
     if (!quiet) std::fputc('\n', stderr);
     if (!r.fault.empty()) std::fprintf(stderr, "[gpc_offline] FAULT: %s\n", r.fault.c_str());
@@ -219,8 +228,8 @@ int main(int argc, char** argv) {
         "  results in %s\n",
         r.info.controller.c_str(), r.info.robot.c_str(), r.info.trajectory.c_str(),
         r.info.plant.c_str(), r.info.design.c_str(), r.info.solver.c_str(),
-        r.info.criterion.c_str(), r.info.observer ? "on" : "off", r.info.horizon,
-        r.info.lambda, r.info.smoothing, r.info.Ts, r.info.antibacklash ? "on" : "off", s.samples,
+        r.info.criterion.c_str(), r.info.observer ? "on" : "off", r.info.horizon, r.info.lambda,
+        r.info.smoothing, r.info.Ts, r.info.antibacklash ? "on" : "off", s.samples,
         s.max_tracking_error_m * 1e6, s.rms_tracking_error_m * 1e6, r.max_intersample_error_m * 1e6,
         s.max_orientation_error_rad * 1e3, s.max_estimate_error_m * 1e6, s.max_abs_torque_Nm,
         s.max_abs_torque_increment_Nm, s.torque_sign_changes, s.controller_faults,

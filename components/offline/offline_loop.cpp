@@ -12,7 +12,8 @@ namespace pgpc {
 OfflineLoop::OfflineLoop(const RunSetup& setup, bool compare_laws)
     : setup_(setup), compare_laws_(compare_laws) {
   if (setup.deploy.plant_component != PlantComponent::kPlantSimulator) {
-    throw ConfigError(setup.deploy.source + ": processes.plant.component: the offline loop simulates "
+    throw ConfigError(setup.deploy.source +
+                      ": processes.plant.component: the offline loop simulates "
                       "the robot; it needs a plant_simulator entry, got " +
                       to_string(setup.deploy.plant_component) +
                       " (run that deployment with deploy/launch)");
@@ -38,8 +39,7 @@ namespace {
 /// The square root is the structured recursion (the controller's `square_root`), its dense
 /// QR form timed beside it; the condensed form p is rebuilt from the controller's model form.
 void compare_laws(PredictiveLaw& law, const PathController& c, const Eigen::VectorXd& w,
-                  const Eigen::VectorXd& wv, Prediction& p,
-                  LoopResult::LawComparison& out) {
+                  const Eigen::VectorXd& wv, Prediction& p, LoopResult::LawComparison& out) {
   using Clock = std::chrono::steady_clock;
   const Prediction& own = c.prediction();
   p.A = own.A;
@@ -113,7 +113,8 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
     // Supervision, as gpc_controller does it: a lost path is the safe state from then on.
     cs = supervision_.check(static_cast<std::uint64_t>(k), q1, controller_, traj.pose(ki), cs, out);
     if (supervision_.faulted_now()) result.fault = supervision_.describe();
-    if (compare_laws_ && usable(cs)) compare_laws(law_check_, controller_, w, wv, law_problem_, result.laws);
+    if (compare_laws_ && usable(cs))
+      compare_laws(law_check_, controller_, w, wv, law_problem_, result.laws);
     LogRow row;
     row.k = k;
     row.t = static_cast<double>(k) * setup_.deploy.Ts;
@@ -124,7 +125,8 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
     row.controller_status = to_string(cs);
     const auto t2 = Clock::now();
     // Without usable control the stage skips (zero torque), and the plant's safe state starts.
-    if (allocation_.step(cs, out.pose, out.u, stage) == AllocationStatus::kSkipped) safe_state = true;
+    if (allocation_.step(cs, out.pose, out.u, stage) == AllocationStatus::kSkipped)
+      safe_state = true;
     row.allocation_status = to_string(stage.allocation.status);
     row.FM = stage.FM;
     row.torque = stage.allocation.torque;
@@ -136,8 +138,8 @@ LoopResult OfflineLoop::run(const std::function<void(long long, long long, doubl
     const Eigen::MatrixXd& between = plant_.substep_poses();
     for (Eigen::Index j = 0; j < between.cols(); ++j) {
       traj.state_at(row.t + static_cast<double>(j + 1) * plant_.sub_step(), x_ref, dx_ref, ddx_ref);
-      result.max_intersample_error_m =
-          std::max(result.max_intersample_error_m, (between.col(j).head<2>() - x_ref.head<2>()).norm());
+      result.max_intersample_error_m = std::max(
+          result.max_intersample_error_m, (between.col(j).head<2>() - x_ref.head<2>()).norm());
       if (n == 3) {
         result.max_intersample_orientation_error_rad = std::max(
             result.max_intersample_orientation_error_rad, std::abs(between(2, j) - x_ref(2)));

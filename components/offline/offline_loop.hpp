@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "control/allocation_stage.hpp"
-#include "control/supervision.hpp"
 #include "control/path_controller.hpp"
+#include "control/supervision.hpp"
 #include "run/run_log.hpp"
 #include "run/run_setup.hpp"
 #include "sim/plant_simulator.hpp"

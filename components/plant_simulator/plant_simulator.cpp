@@ -60,8 +60,8 @@ int run_plant(node::Node& node) {
   loop.configure(config, m, static_cast<int>(drives.plant().true_pose().size()));
 
   node.start_dds();
-  dds::Writer<DriveState> states(node.participant(),
-                                 dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
+  dds::Writer<DriveState> states(
+      node.participant(), dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
   dds::Reader<DriveCommand> commands(node.participant());
   node.wait_for_peers(states, 3);    // the planner, the controller and the recorder
   node.wait_for_peers(commands, 1);  // the allocator
@@ -90,8 +90,8 @@ int run_plant(node::Node& node) {
 }  // namespace pgpc
 
 int main(int argc, char** argv) {
-  return pgpc::node::run(
-      {pgpc::kName, "The simulated robot, owner of the sample clock: DriveCommand k in, "
-                    "DriveState k out."},
-      argc, argv, pgpc::run_plant);
+  return pgpc::node::run({pgpc::kName,
+                          "The simulated robot, owner of the sample clock: DriveCommand k in, "
+                          "DriveState k out."},
+                         argc, argv, pgpc::run_plant);
 }

@@ -8,8 +8,8 @@
 #include <thread>
 #include <vector>
 
-#include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/rtps/common/SerializedPayload.h>
+#include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "dds/topics.hpp"
 #include "mcap/mcap_writer.hpp"

@@ -53,10 +53,10 @@ class McapRecording {
   /// to DIR/run.mcap. False (error() says why, run.mcap.part left) on an I/O error.
   bool finish();
 
-  std::uint64_t queued() const noexcept;    ///< messages accepted into the queue
-  std::uint64_t dropped() const noexcept;   ///< messages not recorded (queue full, serialise)
-  std::uint64_t written() const noexcept;   ///< messages in the file (after finish())
-  std::uint32_t chunks() const noexcept;    ///< chunks in the file (after finish())
+  std::uint64_t queued() const noexcept;   ///< messages accepted into the queue
+  std::uint64_t dropped() const noexcept;  ///< messages not recorded (queue full, serialise)
+  std::uint64_t written() const noexcept;  ///< messages in the file (after finish())
+  std::uint32_t chunks() const noexcept;   ///< chunks in the file (after finish())
   const std::string& error() const noexcept;
   std::string path() const;
 

@@ -77,8 +77,7 @@ void say(const char* format, ...) {
 /// Takes every sample of one topic into the table (when there is one) and into run.mcap (when
 /// it is recorded) until `done` (one thread per Reader).
 template <typename T, typename R = dds::Reader<T>>
-void collect(R& reader, SampleTable* table, McapRecording* mcap,
-             const std::atomic<bool>& done) {
+void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atomic<bool>& done) {
   T sample = dds::make_sample<T>();
   const auto take_all = [&] {
     while (reader.take(sample) == dds::TakeResult::kSample) {
@@ -149,9 +148,9 @@ int run_recorder(node::Node& node) {
   dds::Reader<DriveCommand> commands(node.participant(), profile);
   // pgpc/status for run.mcap (the node's own watcher keeps only the latest per component): every
   // component's, each through the partition of its name (status_readers.hpp), the recorder's too.
-  dds::StatusReaders statuses(node.participant(),
-                              std::vector<std::string>(node::kComponents.begin(),
-                                                       node::kComponents.end()));
+  dds::StatusReaders statuses(
+      node.participant(),
+      std::vector<std::string>(node::kComponents.begin(), node::kComponents.end()));
   const std::unique_ptr<McapRecording> mcap = open_mcap(out_dir, node, setup);
   node.wait_for_peers(references, 1);
   node.wait_for_peers(states, 1);
@@ -165,7 +164,9 @@ int run_recorder(node::Node& node) {
       std::thread([&] { collect<DriveState>(states, &table, mcap.get(), done); }),
       std::thread([&] { collect<GeneralizedForce>(forces, &table, mcap.get(), done); }),
       std::thread([&] { collect<DriveCommand>(commands, &table, mcap.get(), done); }),
-      std::thread([&] { collect<ComponentStatus, dds::StatusReaders>(statuses, nullptr, mcap.get(), done); })};
+      std::thread([&] {
+        collect<ComponentStatus, dds::StatusReaders>(statuses, nullptr, mcap.get(), done);
+      })};
 
   // log.csv as it grows (the rows also stay in `log`, for the summary at the end).
   RunLog log;
@@ -243,8 +244,9 @@ int run_recorder(node::Node& node) {
 }  // namespace pgpc
 
 int main(int argc, char** argv) {
-  return pgpc::node::run({"recorder", "Records the loop: writes OUT/log.csv and OUT/summary.json "
-                                      "as gpc_offline does.",
+  return pgpc::node::run({"recorder",
+                          "Records the loop: writes OUT/log.csv and OUT/summary.json "
+                          "as gpc_offline does.",
                           /*has_config=*/false, /*realtime_priority=*/false},
                          argc, argv, pgpc::run_recorder);
 }

@@ -17,7 +17,9 @@ Eigen::VectorXd not_a_number(int size) {
 }
 
 const char* controller_status_text(std::uint32_t v) {
-  return v <= static_cast<std::uint32_t>(kLastControllerStatus) ? to_string(static_cast<ControllerStatus>(v)) : "unknown";
+  return v <= static_cast<std::uint32_t>(kLastControllerStatus)
+             ? to_string(static_cast<ControllerStatus>(v))
+             : "unknown";
 }
 
 const char* allocation_status_text(std::uint32_t v) {
@@ -51,7 +53,8 @@ void SampleTable::put(const DriveState& message) {
   std::lock_guard<std::mutex> lock(mutex_);
   Entry* e = entry(message.sample());
   if (e == nullptr || e->has_state ||
-      (!message.true_pose().empty() && message.true_pose().size() != static_cast<std::size_t>(n_))) {
+      (!message.true_pose().empty() &&
+       message.true_pose().size() != static_cast<std::size_t>(n_))) {
     ++ignored_;
     return;
   }

@@ -80,7 +80,7 @@ class SampleTable {
   std::uint64_t written_ = 0;       // rows taken by take_rows
   std::uint64_t newest_state_ = 0;  // 1 + the newest DriveState's sample
   Eigen::VectorXd held_;            // the torque of the last row taken
-  Progress progress_;  // advanced by progress()
+  Progress progress_;               // advanced by progress()
 };
 
 }  // namespace pgpc

@@ -14,8 +14,8 @@ struct RunInfo {
   std::string controller;
   std::string plant;
   std::string solver;
-  std::string criterion;     ///< tracking | paper
-  bool observer = false;     ///< the disturbance observer on
+  std::string criterion;  ///< tracking | paper
+  bool observer = false;  ///< the disturbance observer on
   std::string design;
   std::string timing;
   int horizon = 0;

@@ -41,7 +41,8 @@ RunSummary RunLog::summarize(double limit_hit_share) const {
     for (Eigen::Index i = 0; i < m && i < row.torque.size(); ++i) {
       const auto iu = static_cast<std::size_t>(i);
       if (std::isfinite(row.torque(i))) {
-        s.max_abs_torque_per_drive[iu] = std::max(s.max_abs_torque_per_drive[iu], std::abs(row.torque(i)));
+        s.max_abs_torque_per_drive[iu] =
+            std::max(s.max_abs_torque_per_drive[iu], std::abs(row.torque(i)));
       }
     }
   }
@@ -64,7 +65,8 @@ RunSummary RunLog::summarize(double limit_hit_share) const {
         s.max_orientation_error_rad =
             std::max(s.max_orientation_error_rad, std::abs(row.true_pose(2) - row.reference(2)));
       }
-      s.max_estimate_error_m = std::max(s.max_estimate_error_m, planar_error(row.estimate, row.true_pose));
+      s.max_estimate_error_m =
+          std::max(s.max_estimate_error_m, planar_error(row.estimate, row.true_pose));
     }
     for (Eigen::Index i = 0; i < m; ++i) {
       const auto iu = static_cast<std::size_t>(i);
@@ -111,7 +113,8 @@ RunSummary RunLog::summarize(double limit_hit_share) const {
 void RunLog::judge(RunSummary& s) {
   char text[256];
   const double share =
-      s.samples > 0 ? static_cast<double>(s.limit_hit_samples) / static_cast<double>(s.samples) : 0.0;
+      s.samples > 0 ? static_cast<double>(s.limit_hit_samples) / static_cast<double>(s.samples)
+                    : 0.0;
   s.passed = true;
   s.verdict = "ok";
   if (s.faulted) {
@@ -172,9 +175,9 @@ void RunLog::append_csv_row(std::string& out, const LogRow& r, Eigen::Index n, E
   values(out, r.torque, m);
   out += ',';
   number(out, r.sqrt_J);
-  out += ',' + r.controller_status + ',' + r.allocation_status + ',' + lost_sign_text(r.lost_sign) + '\n';
+  out += ',' + r.controller_status + ',' + r.allocation_status + ',' + lost_sign_text(r.lost_sign) +
+         '\n';
 }
-
 
 CsvStream::~CsvStream() {
   if (fd_ >= 0) ::close(fd_);
@@ -252,7 +255,9 @@ std::string json_array(const std::vector<T>& v) {
 
 void RunLog::write_summary_json(const std::string& path, const RunInfo& info, const RunSummary& s) {
   std::ostringstream out;
-  const auto known = [&](double v) { return s.true_pose_known ? json_number(v) : std::string("null"); };
+  const auto known = [&](double v) {
+    return s.true_pose_known ? json_number(v) : std::string("null");
+  };
   out << "{\n"
       << "  \"robot\": " << json_string(info.robot) << ",\n"
       << "  \"trajectory\": " << json_string(info.trajectory) << ",\n"
@@ -273,11 +278,14 @@ void RunLog::write_summary_json(const std::string& path, const RunInfo& info, co
       << "  \"rms_tracking_error_m\": " << known(s.rms_tracking_error_m) << ",\n"
       << "  \"max_orientation_error_rad\": " << known(s.max_orientation_error_rad) << ",\n"
       << "  \"max_estimate_error_m\": " << known(s.max_estimate_error_m) << ",\n"
-      << "  \"max_estimated_tracking_error_m\": " << json_number(s.max_estimated_tracking_error_m) << ",\n"
-      << "  \"rms_estimated_tracking_error_m\": " << json_number(s.rms_estimated_tracking_error_m) << ",\n"
+      << "  \"max_estimated_tracking_error_m\": " << json_number(s.max_estimated_tracking_error_m)
+      << ",\n"
+      << "  \"rms_estimated_tracking_error_m\": " << json_number(s.rms_estimated_tracking_error_m)
+      << ",\n"
       << "  \"max_abs_torque_Nm\": " << json_number(s.max_abs_torque_Nm) << ",\n"
       << "  \"max_abs_torque_per_drive_Nm\": " << json_array(s.max_abs_torque_per_drive) << ",\n"
-      << "  \"max_abs_torque_increment_Nm\": " << json_number(s.max_abs_torque_increment_Nm) << ",\n"
+      << "  \"max_abs_torque_increment_Nm\": " << json_number(s.max_abs_torque_increment_Nm)
+      << ",\n"
       << "  \"torque_sign_changes\": " << s.torque_sign_changes << ",\n"
       << "  \"torque_sign_changes_per_drive\": " << json_array(s.sign_changes_per_drive) << ",\n"
       << "  \"max_sqrt_J\": " << json_number(s.max_sqrt_J) << ",\n"

@@ -16,11 +16,11 @@ namespace pgpc {
 struct LogRow {
   long long k = 0;
   double t = 0.0;
-  Eigen::VectorXd reference;   ///< w(k) [m, rad]
-  Eigen::VectorXd true_pose;   ///< evaluation only (empty from hardware)
-  Eigen::VectorXd estimate;    ///< x^ from the drive angles
-  Eigen::VectorXd FM;          ///< generalized forces realised [N, N, N m]
-  Eigen::VectorXd torque;      ///< drive torques commanded [N m]
+  Eigen::VectorXd reference;  ///< w(k) [m, rad]
+  Eigen::VectorXd true_pose;  ///< evaluation only (empty from hardware)
+  Eigen::VectorXd estimate;   ///< x^ from the drive angles
+  Eigen::VectorXd FM;         ///< generalized forces realised [N, N, N m]
+  Eigen::VectorXd torque;     ///< drive torques commanded [N m]
   double sqrt_J = 0.0;
   std::string controller_status;
   std::string allocation_status;
@@ -33,10 +33,10 @@ inline constexpr double kSignChangeDeadband = 1e-4;
 
 struct RunSummary {
   long long samples = 0;
-  double max_tracking_error_m = 0.0;   ///< max |p_true - p_ref| over the run (x, y)
+  double max_tracking_error_m = 0.0;  ///< max |p_true - p_ref| over the run (x, y)
   double rms_tracking_error_m = 0.0;
   double max_orientation_error_rad = 0.0;
-  double max_estimate_error_m = 0.0;   ///< max |p_est - p_true|
+  double max_estimate_error_m = 0.0;  ///< max |p_est - p_true|
   /// False where no true pose is known (hardware): the true-pose errors are then not measured
   /// and written as null, never as a misleading 0.
   bool true_pose_known = false;
@@ -45,21 +45,21 @@ struct RunSummary {
   double rms_estimated_tracking_error_m = 0.0;
   double max_abs_torque_Nm = 0.0;
   double max_abs_torque_increment_Nm = 0.0;
-  long long torque_sign_changes = 0;   ///< beyond the deadband kSignChangeDeadband
+  long long torque_sign_changes = 0;  ///< beyond the deadband kSignChangeDeadband
   std::vector<long long> sign_changes_per_drive;
   std::vector<double> max_abs_torque_per_drive;
   double max_sqrt_J = 0.0;
-  long long controller_faults = 0;     ///< samples whose controller status was not usable
-  long long allocation_not_ok = 0;     ///< samples whose allocation status was not ok
-  long long missing_samples = 0;       ///< rows with a part the recorder never heard (realtime)
-  long long limit_hit_samples = 0;     ///< allocations at the torque limits (FM scaled down)
+  long long controller_faults = 0;        ///< samples whose controller status was not usable
+  long long allocation_not_ok = 0;        ///< samples whose allocation status was not ok
+  long long missing_samples = 0;          ///< rows with a part the recorder never heard (realtime)
+  long long limit_hit_samples = 0;        ///< allocations at the torque limits (FM scaled down)
   long long sign_infeasible_samples = 0;  ///< antibacklash could not hold every sign
   std::vector<long long> lost_sign_per_drive;  ///< samples each drive was below its margin
   /// The run faulted: a sample without usable control (following error, estimate, solver...),
   /// or a component's FAULT (added by the recorder). first_fault_sample/first_fault say where.
   bool faulted = false;
   long long first_fault_sample = -1;
-  std::string first_fault;             ///< controller status of that sample, e.g. following_error
+  std::string first_fault;  ///< controller status of that sample, e.g. following_error
   /// The verdict: false when faulted or when the allocations were at the limits in more than
   /// limit_hit_share of the samples; `verdict` says why in one line ("ok" when passed).
   double limit_hit_share = 0.05;

@@ -13,7 +13,8 @@ RunSetup make_run_setup(DeployConfig deploy) {
   s.deploy = std::move(deploy);
   s.model = std::make_unique<RobotModel>(load_robot_description(s.deploy.robot));
   s.plant_model = std::make_unique<RobotModel>(load_plant_robot(s.deploy));
-  if (s.plant_model->arm_count() != s.model->arm_count() || s.plant_model->dof() != s.model->dof()) {
+  if (s.plant_model->arm_count() != s.model->arm_count() ||
+      s.plant_model->dof() != s.model->dof()) {
     throw ConfigError(s.deploy.source + ": processes.plant.robot: the simulated robot has " +
                       std::to_string(s.plant_model->arm_count()) + " drives and " +
                       std::to_string(s.plant_model->dof()) + " DOF, the controller's " +

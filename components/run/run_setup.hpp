@@ -22,8 +22,8 @@ struct RunSetup {
   /// `model` unless the deploy file says otherwise. Only the plant uses it.
   std::unique_ptr<RobotModel> plant_model;
   std::unique_ptr<Trajectory> trajectory;
-  ControllerConfig controller;        ///< its gpc section drives the controller
-  ControllerConfig allocator;         ///< its allocation section drives the allocator
+  ControllerConfig controller;  ///< its gpc section drives the controller
+  ControllerConfig allocator;   ///< its allocation section drives the allocator
   PlantConfig plant;
 };
 

@@ -16,7 +16,9 @@ void StatsJson::add_string(const std::string& key, const std::string& value) {
   add_json(key, json_string(value));
 }
 
-void StatsJson::add(const std::string& key, const Percentiles& p) { add_json(key, percentiles_json(p)); }
+void StatsJson::add(const std::string& key, const Percentiles& p) {
+  add_json(key, percentiles_json(p));
+}
 
 void StatsJson::add_json(const std::string& key, std::string json) {
   entries_.emplace_back(key, std::move(json));

@@ -10,9 +10,9 @@
 //                                           last = (j >= K - 1)
 //   out  pgpc/status       ComponentStatus
 //
-// On DriveState k it makes sure windows k and k+1 (up to K - 1) are published, so from the second sample on
-// the controller finds its window waiting. The horizon N is the controller's (its config file,
-// processes.gpc_controller.config).
+// On DriveState k it makes sure windows k and k+1 (up to K - 1) are published, so from the second
+// sample on the controller finds its window waiting. The horizon N is the controller's (its config
+// file, processes.gpc_controller.config).
 //
 //   trajectory_planner --deploy FILE [--config FILE] [--domain N] [--out DIR]
 
@@ -83,8 +83,10 @@ int run_planner(node::Node& node) {
       const std::uint64_t k = state.sample();
       if (k < next_state || k > K || !valid_sequence(state.q1(), m) ||
           !valid_sequence(state.dq1(), m)) {
-        node.drop("DriveState %llu: stale, beyond the trajectory, or q1/dq1 not %d finite "
-                  "values", static_cast<ull>(k), m);
+        node.drop(
+            "DriveState %llu: stale, beyond the trajectory, or q1/dq1 not %d finite "
+            "values",
+            static_cast<ull>(k), m);
         continue;
       }
       node.running();
@@ -104,7 +106,8 @@ int run_planner(node::Node& node) {
 }  // namespace pgpc
 
 int main(int argc, char** argv) {
-  return pgpc::node::run({"trajectory_planner", "The trajectory planner: DriveState k in, "
-                                                "ReferenceWindow k and k+1 out."},
+  return pgpc::node::run({"trajectory_planner",
+                          "The trajectory planner: DriveState k in, "
+                          "ReferenceWindow k and k+1 out."},
                          argc, argv, pgpc::run_planner);
 }

@@ -92,8 +92,8 @@ struct ControllerStep {
     q1 = measured_q1();
     dq1 = Eigen::VectorXd::Constant(4, 0.01);
     w = Eigen::VectorXd::Zero(N * 3);
-    label = std::string(to_string(solver)) + (design == Design::kTwoStep ? " two_step " : " direct ") +
-            to_string(cs.criterion);
+    label = std::string(to_string(solver)) +
+            (design == Design::kTwoStep ? " two_step " : " direct ") + to_string(cs.criterion);
   }
   void run() noexcept { controller.step(q1, dq1, w, w, out); }
 

@@ -41,7 +41,8 @@ BENCHMARK(ControllerStep)
 /// 1 square root structured, 2 square root dense QR (the references of issue 14).
 void LawSolve(benchmark::State& state) {
   bench::LawSolve law(solver_arg(state.range(0)), static_cast<int>(state.range(1)),
-                      state.range(2) != 0, state.range(3) == 0 ? Design::kTwoStep : Design::kDirect);
+                      state.range(2) != 0,
+                      state.range(3) == 0 ? Design::kTwoStep : Design::kDirect);
   for (auto _ : state) {
     law.run();
     benchmark::DoNotOptimize(law.u.data());

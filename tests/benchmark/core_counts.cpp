@@ -44,7 +44,9 @@ int main(int argc, char** argv) {
   const std::string name = argv[1];
   const long long calls = std::atoll(argv[2]);
   const std::vector<long long> f = fields(name);
-  const auto design = [](long long direct) { return direct != 0 ? Design::kDirect : Design::kTwoStep; };
+  const auto design = [](long long direct) {
+    return direct != 0 ? Design::kDirect : Design::kTwoStep;
+  };
   if (name.rfind("law:", 0) == 0 && f.size() == 4) {
     bench::LawSolve law(bench::solver_arg(f[0]), static_cast<int>(f[1]), f[2] != 0, design(f[3]));
     law.run();  // warm-up, outside the count

@@ -60,9 +60,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         (void)t.sample_count();
         break;
       }
-      case 2: (void)pgpc::load_controller_config(file, robot()); break;
-      case 3: (void)pgpc::load_plant_config(file); break;
-      default: (void)pgpc::load_deploy_config(file); break;
+      case 2:
+        (void)pgpc::load_controller_config(file, robot());
+        break;
+      case 3:
+        (void)pgpc::load_plant_config(file);
+        break;
+      default:
+        (void)pgpc::load_deploy_config(file);
+        break;
     }
   } catch (const std::exception&) {
     // Refused: what bad input must get.

@@ -96,20 +96,24 @@ std::vector<BadCase> corpus() {
     }
     cases.push_back(c);
   }
-  std::sort(cases.begin(), cases.end(), [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
+  std::sort(cases.begin(), cases.end(),
+            [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
   return cases;
 }
 
 /// The refusal names the file, the key and the reason the case expects.
 void expect_names(const BadCase& c, const std::string& output, const char* who) {
-  EXPECT_NE(output.find(c.file), std::string::npos) << who << " does not name " << c.file << ":\n" << output;
+  EXPECT_NE(output.find(c.file), std::string::npos) << who << " does not name " << c.file << ":\n"
+                                                    << output;
   if (!c.key.empty()) {
-    EXPECT_NE(output.find(c.key + ":"), std::string::npos) << who << " does not name the key " << c.key
-                                                           << ":\n" << output;
+    EXPECT_NE(output.find(c.key + ":"), std::string::npos)
+        << who << " does not name the key " << c.key << ":\n"
+        << output;
   }
   if (!c.reason.empty()) {
-    EXPECT_NE(output.find(c.reason), std::string::npos) << who << " does not say " << c.reason << ":\n"
-                                                        << output;
+    EXPECT_NE(output.find(c.reason), std::string::npos)
+        << who << " does not say " << c.reason << ":\n"
+        << output;
   }
 }
 
@@ -124,8 +128,9 @@ TEST(BadConfig, EveryFileOfTheCorpusIsRefusedByGpcOfflineAndByTheLauncher) {
     SCOPED_TRACE(c.name);
     const RunOutcome offline = run_offline(c.deploy, dir.file("offline_" + c.name));
     EXPECT_FALSE(offline.timed_out);
-    EXPECT_TRUE(offline.status.exited && offline.status.code == 3) << offline.status.describe() << "\n"
-                                                                  << offline.output;
+    EXPECT_TRUE(offline.status.exited && offline.status.code == 3)
+        << offline.status.describe() << "\n"
+        << offline.output;
     refused_offline += offline.status.exited && offline.status.code == 3;
     expect_names(c, offline.output, "gpc_offline");
     LaunchOptions options;
@@ -135,7 +140,7 @@ TEST(BadConfig, EveryFileOfTheCorpusIsRefusedByGpcOfflineAndByTheLauncher) {
     options.wait = std::chrono::seconds(60);
     const RunOutcome launch = run_launcher(options, dir.file("launch_" + c.name + ".log"));
     EXPECT_TRUE(launch.status.exited && launch.status.code == 3) << launch.status.describe() << "\n"
-                                                                << launch.output;
+                                                                 << launch.output;
     refused_launcher += launch.status.exited && launch.status.code == 3;
     expect_names(c, launch.output, "deploy/launch");
   }

@@ -156,7 +156,8 @@ TEST_F(ShippedProfiles, LoopTopicsAreReliableVolatileKeepLastAndCommandsKeepAll)
 TEST_F(ShippedProfiles, ReferenceKeepsAFewAndLockstepKeepsAll) {
   EXPECT_EQ(writer_qos("pgpc_reference_writer").history().depth, 8);
   EXPECT_EQ(reader_qos("pgpc_reference_reader").history().depth, 8);
-  constexpr TopicProfiles kLockstep = TopicTraits<ReferenceWindow>::profile(pgpc::TimingMode::kLockstep);
+  constexpr TopicProfiles kLockstep =
+      TopicTraits<ReferenceWindow>::profile(pgpc::TimingMode::kLockstep);
   const fdds::DataWriterQos w = writer_qos(kLockstep.writer);
   EXPECT_EQ(w.history().kind, fdds::KEEP_ALL_HISTORY_QOS);
   EXPECT_EQ(w.resource_limits().max_samples, 64);

@@ -40,8 +40,8 @@ TEST(ReferenceRing, StoresAndFindsWindowsBySampleWithinItsSlots) {
 
 TEST(ReferenceRing, RefusesWrongSizesNonFiniteValuesStaleAndFarAheadWindows) {
   ReferenceRing ring(3, 2);
-  EXPECT_EQ(ring.put(window(1, 2, 2), 0), ReferenceRing::Put::kBadSize);   // wrong dof
-  EXPECT_EQ(ring.put(window(1, 3, 3), 0), ReferenceRing::Put::kBadSize);   // wrong horizon
+  EXPECT_EQ(ring.put(window(1, 2, 2), 0), ReferenceRing::Put::kBadSize);  // wrong dof
+  EXPECT_EQ(ring.put(window(1, 3, 3), 0), ReferenceRing::Put::kBadSize);  // wrong horizon
   ReferenceWindow short_w = window(1);
   short_w.w().pop_back();
   EXPECT_EQ(ring.put(short_w, 0), ReferenceRing::Put::kBadSize);
@@ -126,14 +126,14 @@ TEST(SampleTable, AMissingPartSettlesOnceThePlantIsLagSamplesPastIt) {
 
 TEST(SampleTable, MessagesBeyondTheRunOrOfTheWrongSizeOrTwiceAreIgnoredAndCounted) {
   SampleTable t(3, 4, 5);
-  t.put(state(7));                   // beyond K
+  t.put(state(7));  // beyond K
   DriveCommand wrong = command(0, 1.0);
-  wrong.torque().pop_back();         // 3 torques for 4 drives
+  wrong.torque().pop_back();  // 3 torques for 4 drives
   t.put(wrong);
   t.put(state(0));
-  t.put(state(0));                   // twice
+  t.put(state(0));  // twice
   EXPECT_EQ(t.ignored(), 3u);
-  t.put(window(5, 3, 2));            // the window after the last sample: no row, not counted
+  t.put(window(5, 3, 2));  // the window after the last sample: no row, not counted
   EXPECT_EQ(t.ignored(), 3u);
 }
 

@@ -12,10 +12,10 @@
 
 #include <algorithm>
 #include <chrono>
-#include <iterator>
 #include <filesystem>
-#include <memory>
 #include <fstream>
+#include <iterator>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <string>
@@ -61,7 +61,8 @@ void expect_readable_log(const std::string& path, std::size_t& rows) {
   const std::size_t width = fields(csv.lines.front());
   for (std::size_t r = 1; r < csv.lines.size(); ++r) {
     ASSERT_EQ(fields(csv.lines[r]), width) << "row " << r << ": " << csv.lines[r];
-    ASSERT_EQ(csv.lines[r].rfind(std::to_string(r - 1) + ",", 0), 0u) << "row " << r << ": " << csv.lines[r];
+    ASSERT_EQ(csv.lines[r].rfind(std::to_string(r - 1) + ",", 0), 0u)
+        << "row " << r << ": " << csv.lines[r];
   }
   rows = csv.lines.size() - 1;
 }
@@ -106,7 +107,8 @@ LaunchOptions realtime_options(TempDir& dir, int domain) {
 std::unique_ptr<ChildProcess> start_run(TempDir& dir, const LaunchOptions& options) {
   auto launcher = start_launcher(options, dir.file("launcher.log"));
   EXPECT_TRUE(wait_for_rows(options.out_dir + "/log.csv", 30, std::chrono::seconds(60)))
-      << "log.csv never reached 30 rows\n" << tail_lines(read_text_file(dir.file("launcher.log")), 30);
+      << "log.csv never reached 30 rows\n"
+      << tail_lines(read_text_file(dir.file("launcher.log")), 30);
   return launcher;
 }
 
@@ -167,11 +169,12 @@ TEST(Durability, ALauncherKilledMidRunLetsEveryProcessStopCleanly) {
     std::this_thread::sleep_for(50ms);
   }
   EXPECT_TRUE(processes_with_token(dir.path()).empty())
-      << "still running 15 s after the launcher's death: " << ::testing::PrintToString(sweeper.leftovers());
+      << "still running 15 s after the launcher's death: "
+      << ::testing::PrintToString(sweeper.leftovers());
   // Each stopped cleanly: its stats file written (only a process that ran to its end writes
   // it), none killed by SIGPIPE.
-  for (const char* name : {"plant_simulator", "gpc_controller", "drive_allocator",
-                           "trajectory_planner", "recorder"}) {
+  for (const char* name :
+       {"plant_simulator", "gpc_controller", "drive_allocator", "trajectory_planner", "recorder"}) {
     const YAML::Node stats = load_json(options.out_dir + "/" + name + ".json");
     EXPECT_TRUE(stats) << name << " wrote no stats file: it did not stop cleanly";
   }

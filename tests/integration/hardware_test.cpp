@@ -22,8 +22,8 @@
 
 #include "child_process.hpp"
 #include "dds/clock.hpp"
-#include "run_files.hpp"
 #include "run/run_log.hpp"
+#include "run_files.hpp"
 #include "system_run.hpp"
 
 namespace pgpc::it {
@@ -45,23 +45,35 @@ std::string number_text(double v) {
 
 /// bridge.yaml, emulator.yaml and hardware.yaml in `dir`, for UDP port `port`.
 std::string write_hardware_files(const TempDir& dir, int port, int domain,
-                                 const Injection& injection = {},
-                                 const std::string& robot = "", double limit_hit_share = -1.0) {
+                                 const Injection& injection = {}, const std::string& robot = "",
+                                 double limit_hit_share = -1.0) {
   write_text_file(dir.file("bridge.yaml"),
-                  "drives: 127.0.0.1:" + std::to_string(port) + "\n"
-                  "local: 127.0.0.1:0\nlink_timeout: 0.05\nhandshake_timeout: 2.0\n"
-                  "max_consecutive_link_errors: 10\n"
-                  "key_file: \"" + source_path("deploy/keys/drive_link.key") + "\"\n");
+                  "drives: 127.0.0.1:" + std::to_string(port) +
+                      "\n"
+                      "local: 127.0.0.1:0\nlink_timeout: 0.05\nhandshake_timeout: 2.0\n"
+                      "max_consecutive_link_errors: 10\n"
+                      "key_file: \"" +
+                      source_path("deploy/keys/drive_link.key") + "\"\n");
   write_text_file(dir.file("emulator.yaml"),
-                  "plant: \"" + source_path("config/plants/with_drives_small.yaml") + "\"\n"
-                  "listen: 127.0.0.1:" + std::to_string(port) + "\n"
-                  "watchdog_timeout: 0.05\nlink_error_limit: 10\nover_torque_ratio: 1.5\n"
-                  "control_messages: false\n"
-                  "key_file: \"" + source_path("deploy/keys/drive_link.key") + "\"\n"
-                  "fault_injection:\n  seed: 1\n"
-                  "  drop_percent: " + number_text(injection.drop_percent) + "\n"
-                  "  corrupt_crc_percent: " + number_text(injection.corrupt_crc_percent) + "\n"
-                  "  raise_fault: " + injection.raise_fault + "\n");
+                  "plant: \"" + source_path("config/plants/with_drives_small.yaml") +
+                      "\"\n"
+                      "listen: 127.0.0.1:" +
+                      std::to_string(port) +
+                      "\n"
+                      "watchdog_timeout: 0.05\nlink_error_limit: 10\nover_torque_ratio: 1.5\n"
+                      "control_messages: false\n"
+                      "key_file: \"" +
+                      source_path("deploy/keys/drive_link.key") +
+                      "\"\n"
+                      "fault_injection:\n  seed: 1\n"
+                      "  drop_percent: " +
+                      number_text(injection.drop_percent) +
+                      "\n"
+                      "  corrupt_crc_percent: " +
+                      number_text(injection.corrupt_crc_percent) +
+                      "\n"
+                      "  raise_fault: " +
+                      injection.raise_fault + "\n");
   DeployConfig deploy = load_deploy(source_path("tests/deploy/small_hardware.yaml"));
   deploy.plant = dir.file("bridge.yaml");
   deploy.stand_in_config = dir.file("emulator.yaml");
@@ -251,9 +263,11 @@ TEST(HardwareLaunch, KilledControllerQuickStopsEveryDriveWithinTheCommandTimeout
   // The drives' own account: each went operation-enabled -> quick-stop-active.
   const std::string emu_log = read_text_file(dir.file("run/drive_emulator.log"));
   for (int i = 0; i < 4; ++i) {
-    EXPECT_NE(emu_log.find("drive " + std::to_string(i) + ": operation_enabled -> quick_stop_active"),
-              std::string::npos)
-        << "drive " << i << "\n" << tail_lines(emu_log, 30);
+    EXPECT_NE(
+        emu_log.find("drive " + std::to_string(i) + ": operation_enabled -> quick_stop_active"),
+        std::string::npos)
+        << "drive " << i << "\n"
+        << tail_lines(emu_log, 30);
   }
   EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
 }
@@ -354,8 +368,7 @@ TEST(HardwareLaunch, CorruptedFramesAreDroppedAndCounted) {
   Injection injection;
   injection.corrupt_crc_percent = 3.0;
   const TrackedRun hw = run_and_track(dir, 47486, 186, injection, sweeper);
-  const double corrupted =
-      number_at(hw.emulator, "injected.replies_corrupted").value_or(-1);
+  const double corrupted = number_at(hw.emulator, "injected.replies_corrupted").value_or(-1);
   const double dropped = number_at(hw.bridge, "dropped_crc").value_or(-1);
   report_measurement("hardware_encoder_error", hw.error, "m");
   report_measurement("bound", kLossyBound, "m");

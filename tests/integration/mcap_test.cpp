@@ -49,9 +49,9 @@ TEST(McapRecording, IndependentReadersOpenTheRunAndAgreeWithLogCsv) {
   EXPECT_EQ(*dropped, 0.0);
 
   const std::string out = dir.file("check_run.log");
-  ChildProcess check({"node", source_path("tests/mcap/check_run.js"), "--modules", modules,
-                      dir.file("run")},
-                     out, out);
+  ChildProcess check(
+      {"node", source_path("tests/mcap/check_run.js"), "--modules", modules, dir.file("run")}, out,
+      out);
   const auto status = check.wait_for(std::chrono::seconds(60));
   const std::string output = read_text_file(out);
   std::cout << output;

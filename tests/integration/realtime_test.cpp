@@ -24,7 +24,8 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
 
   // The lockstep figure: gpc_offline on the unchanged deploy file (the lockstep tests show the
   // DDS lockstep run equals it).
-  const RunOutcome offline = run_offline(source_path("tests/deploy/small_sim.yaml"), dir.file("offline"));
+  const RunOutcome offline =
+      run_offline(source_path("tests/deploy/small_sim.yaml"), dir.file("offline"));
   ASSERT_TRUE(offline.status.ok()) << offline.output;
   const auto lockstep_error =
       number_at(load_json(dir.file("offline/summary.json")), "max_tracking_error_m");
@@ -53,7 +54,8 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
     EXPECT_TRUE(sweeper.leftovers().empty()) << ::testing::PrintToString(sweeper.leftovers());
 
     const YAML::Node run_json = load_json(dir.file(tag + "/run.json"));
-    ASSERT_TRUE(run_json) << "no or unreadable " << tag << "/run.json\n" << tail_lines(run.output, 40);
+    ASSERT_TRUE(run_json) << "no or unreadable " << tag << "/run.json\n"
+                          << tail_lines(run.output, 40);
     const auto misses = number_at(run_json, "deadline_misses");
     ASSERT_TRUE(misses.has_value()) << "run.json has no deadline_misses";
     report_measurement("deadline_misses", *misses, "");

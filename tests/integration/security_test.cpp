@@ -52,8 +52,8 @@
 #include "dds/writer.hpp"
 #include "log_compare.hpp"
 #include "rtps_attack.hpp"
-#include "run_files.hpp"
 #include "run/run_log.hpp"
+#include "run_files.hpp"
 #include "system_run.hpp"
 
 namespace pgpc::it {
@@ -71,8 +71,10 @@ std::string permissions_xml(const std::string& name, bool publish_everything) {
   x << R"(<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
-    <grant name=")" << name << R"(">
-      <subject_name>CN=)" << name << R"(,O=pgpc</subject_name>
+    <grant name=")"
+    << name << R"(">
+      <subject_name>CN=)"
+    << name << R"(,O=pgpc</subject_name>
       <validity><not_before>2020-01-01T00:00:00</not_before><not_after>2040-01-01T00:00:00</not_after></validity>
       <allow_rule>
         <domains><id_range><min>0</min><max>232</max></id_range></domains>
@@ -81,8 +83,8 @@ std::string permissions_xml(const std::string& name, bool publish_everything) {
     x << "        <publish><topics><topic>*</topic></topics>"
          "<partitions><partition>*</partition><partition></partition></partitions></publish>\n";
   }
-  x << "        <publish><topics><topic>pgpc/status</topic></topics><partitions><partition>"
-    << name << "</partition></partitions></publish>\n"
+  x << "        <publish><topics><topic>pgpc/status</topic></topics><partitions><partition>" << name
+    << "</partition></partitions></publish>\n"
     << "        <subscribe><topics><topic>*</topic></topics>"
        "<partitions><partition>*</partition><partition></partition></partitions></subscribe>\n"
     << R"(      </allow_rule>
@@ -106,11 +108,11 @@ dds::SecurityFiles make_intruder(const std::string& deployment, const std::strin
   std::ostringstream s;
   s << "set -e; cd '" << dir << "'; exec >>openssl.log 2>&1\n"
     << "openssl ecparam -name prime256v1 -genkey -noout -out " << name << ".key.pem\n"
-    << "openssl req -new -key " << name << ".key.pem -out " << name << ".csr -subj /O=pgpc/CN="
-    << name << "\n"
+    << "openssl req -new -key " << name << ".key.pem -out " << name
+    << ".csr -subj /O=pgpc/CN=" << name << "\n"
     << "openssl x509 -req -in " << name << ".csr -CA '" << deployment
-    << "/identity_ca.cert.pem' -CAkey '" << deployment << "/identity_ca.key.pem' -CAserial "
-    << name << ".srl -CAcreateserial -out " << name << ".cert.pem -days 2\n";
+    << "/identity_ca.cert.pem' -CAkey '" << deployment << "/identity_ca.key.pem' -CAserial " << name
+    << ".srl -CAcreateserial -out " << name << ".cert.pem -days 2\n";
   if (own_ca) {
     s << "openssl ecparam -name prime256v1 -genkey -noout -out rogue_ca.key.pem\n"
       << "openssl req -x509 -new -key rogue_ca.key.pem -out rogue_ca.cert.pem -days 2 "
@@ -464,8 +466,8 @@ TEST(Security, NothingReadableOnTheWireOfASecureUdpRun) {
   report_measurement("torques_searched", static_cast<double>(torques.size()), "values");
   report_measurement("torques_in_clear", static_cast<double>(torque_hits), "datagrams");
   EXPECT_EQ(torque_hits, 0u);
-  for (const char* type : {"DriveCommand", "DriveState", "GeneralizedForce", "ReferenceWindow",
-                           "ComponentStatus"}) {
+  for (const char* type :
+       {"DriveCommand", "DriveState", "GeneralizedForce", "ReferenceWindow", "ComponentStatus"}) {
     const std::size_t hits = datagrams_holding(payloads, bytes_of(type));
     report_measurement(std::string("type_name_in_clear_") + type, static_cast<double>(hits),
                        "datagrams");

@@ -66,7 +66,8 @@ TEST(Supervision, APathTheTorqueLimitsCannotFollowFaultsOfflineAndThroughTheLaun
   EXPECT_TRUE(launched["faulted"].as<bool>());
   EXPECT_FALSE(launched["passed"].as<bool>());
   // The fault and the safe state after it are as deterministic as the rest of a lockstep run.
-  const LogComparison diff = compare_logs(dir.file("offline/log.csv"), dir.file("run/log.csv"), 0.0);
+  const LogComparison diff =
+      compare_logs(dir.file("offline/log.csv"), dir.file("run/log.csv"), 0.0);
   EXPECT_TRUE(diff.byte_identical) << diff.describe();
 }
 

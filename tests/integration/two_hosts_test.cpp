@@ -194,9 +194,9 @@ void run_across_hosts(Mode mode, const std::string& deploy_source, int domain) {
     }
     bool stalled = false;
     for (const Placement& p : placements) {
-      stalled = stalled || read_text_file(run_dir + "/" + std::string(p.name) + ".log")
-                                   .find("DDS Security authentication handshake stalled") !=
-                               std::string::npos;
+      stalled = stalled ||
+                read_text_file(run_dir + "/" + std::string(p.name) + ".log")
+                        .find("DDS Security authentication handshake stalled") != std::string::npos;
     }
     if (stalled && attempt < 3) {
       std::printf("[ RETRY    ] attempt %d: a stalled DDS Security handshake; starting again\n",
@@ -210,12 +210,12 @@ void run_across_hosts(Mode mode, const std::string& deploy_source, int domain) {
           << read_text_file(dir.file("discovery_server.log"));
     }
     for (std::size_t i = placements.size(); i-- > 0;) {
-      ASSERT_TRUE(statuses[i].has_value()) << placements[i].name << " did not stop\n"
-                                           << log_of(placements[i].name)
-                                           << log_of("plant_simulator");
-      EXPECT_TRUE(statuses[i]->ok()) << placements[i].name << ": " << statuses[i]->describe()
-                                     << "\n"
-                                     << log_of(placements[i].name);
+      ASSERT_TRUE(statuses[i].has_value())
+          << placements[i].name << " did not stop\n"
+          << log_of(placements[i].name) << log_of("plant_simulator");
+      EXPECT_TRUE(statuses[i]->ok())
+          << placements[i].name << ": " << statuses[i]->describe() << "\n"
+          << log_of(placements[i].name);
     }
     break;
   }

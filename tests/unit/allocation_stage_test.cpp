@@ -3,8 +3,8 @@
 
 #include <cstddef>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "control/allocation_stage.hpp"
 #include "malloc_counter.hpp"

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <random>
 
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 #include "control/drive_allocation.hpp"
 #include "malloc_counter.hpp"
@@ -88,9 +88,17 @@ TEST(Antibacklash, OneRedundantDriveMatchesTheClosedFormInterval) {
       // s_i up_i + s_i n_i z >= tau_min, and |u_i| <= limit.
       const double a = s.signs(i) * nvec(i), b = s.tau_min - s.signs(i) * up(i);
       const double lim_a = nvec(i), lim_lo = -2.0 - up(i), lim_hi = 2.0 - up(i);
-      if (a > 0) lo = std::max(lo, b / a); else hi = std::min(hi, b / a);
-      if (lim_a > 0) { lo = std::max(lo, lim_lo / lim_a); hi = std::min(hi, lim_hi / lim_a); }
-      else { lo = std::max(lo, lim_hi / lim_a); hi = std::min(hi, lim_lo / lim_a); }
+      if (a > 0)
+        lo = std::max(lo, b / a);
+      else
+        hi = std::min(hi, b / a);
+      if (lim_a > 0) {
+        lo = std::max(lo, lim_lo / lim_a);
+        hi = std::min(hi, lim_hi / lim_a);
+      } else {
+        lo = std::max(lo, lim_hi / lim_a);
+        hi = std::min(hi, lim_lo / lim_a);
+      }
     }
     AllocationResult r;
     const AllocationStatus status = alloc.allocate(RtT, FM, Eigen::VectorXd::Zero(4), r);
@@ -163,7 +171,8 @@ TEST(Antibacklash, WhereTheSignsCannotHoldTheSmallestMarginIsAsLargeAsTheLimitsA
 // A synthetic five-drive robot (two redundant drives): the QP answer against a brute-force
 // search over a fine grid of the two-dimensional null space.
 TEST(Antibacklash, TwoRedundantDrivesMatchBruteForce) {
-  RobotDescription d = load_robot_description(test::source_path("config/robots/planar_4rrr_small.yaml"));
+  RobotDescription d =
+      load_robot_description(test::source_path("config/robots/planar_4rrr_small.yaml"));
   ArmDescription extra = d.arms[0];
   extra.p_WA = Eigen::Vector2d(0.0, -0.3);
   extra.p_PC = Eigen::Vector2d(0.0, -0.05);
@@ -195,8 +204,8 @@ TEST(Antibacklash, TwoRedundantDrivesMatchBruteForce) {
     }
   }
   ASSERT_LT(best, 1e299);
-  EXPECT_LE(r.torque.norm(), best + 1e-12);            // the QP is at least as good
-  EXPECT_GT(r.torque.norm(), best - 2 * step * 2.0);   // and the grid gets close to it
+  EXPECT_LE(r.torque.norm(), best + 1e-12);           // the QP is at least as good
+  EXPECT_GT(r.torque.norm(), best - 2 * step * 2.0);  // and the grid gets close to it
   for (int i = 0; i < 5; ++i) EXPECT_GE(s.signs(i) * r.torque(i), s.tau_min - 1e-12);
   EXPECT_LT((RtT * r.torque - FM).norm(), 1e-10);
 }
@@ -214,7 +223,8 @@ TEST(Antibacklash, NonRedundantRobotReportsWhenASignCannotBeKept) {
   const Eigen::VectorXd u = RtT.fullPivLu().solve(FM);
   ASSERT_LT(u.minCoeff(), 0.0);  // the unique solution has a negative drive
   AllocationResult r;
-  EXPECT_EQ(alloc.allocate(RtT, FM, Eigen::VectorXd::Zero(3), r), AllocationStatus::kSignInfeasible);
+  EXPECT_EQ(alloc.allocate(RtT, FM, Eigen::VectorXd::Zero(3), r),
+            AllocationStatus::kSignInfeasible);
   EXPECT_LT((r.torque - u).norm(), 1e-10);  // best admissible: FM exact, within limits
 }
 
@@ -239,9 +249,9 @@ TEST(Allocation, NonFiniteForceGivesZeroTorque) {
   alloc.configure(model, AllocationSettings{}, 0.01);
   Eigen::Vector3d FM(0.1, std::nan(""), 0.0);
   AllocationResult r;
-  EXPECT_EQ(alloc.allocate(actuation_at(model, Eigen::Vector3d::Zero()), FM,
-                           Eigen::VectorXd::Zero(4), r),
-            AllocationStatus::kNonFinite);
+  EXPECT_EQ(
+      alloc.allocate(actuation_at(model, Eigen::Vector3d::Zero()), FM, Eigen::VectorXd::Zero(4), r),
+      AllocationStatus::kNonFinite);
   EXPECT_TRUE(r.torque.isZero(0.0));
 }
 

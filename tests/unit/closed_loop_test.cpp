@@ -20,9 +20,11 @@ using test::source_path;
 
 /// A deployment file in the test's temp folder with absolute paths, overriding what is given.
 std::string write_deploy(const std::string& name, std::map<std::string, std::string> o) {
-  const std::map<std::string, std::string> defaults = {
-      {"robot", "planar_4rrr"}, {"trajectory", "default"}, {"controller", "fig3a"},
-      {"plant", "ideal"}, {"timing", "lockstep"}};
+  const std::map<std::string, std::string> defaults = {{"robot", "planar_4rrr"},
+                                                       {"trajectory", "default"},
+                                                       {"controller", "fig3a"},
+                                                       {"plant", "ideal"},
+                                                       {"timing", "lockstep"}};
   for (const auto& [k, v] : defaults) o.emplace(k, v);
   const std::string file = ::testing::TempDir() + name + ".yaml";
   std::ofstream out(file);
@@ -30,10 +32,14 @@ std::string write_deploy(const std::string& name, std::map<std::string, std::str
       << "robot: " << source_path("config/robots/" + o["robot"] + ".yaml") << "\n"
       << "dds: {domain_id: 0, qos_profiles: " << source_path("deploy/qos/profiles.xml") << "}\n"
       << "processes:\n"
-      << "  trajectory_planner: {config: " << source_path("config/trajectories/" + o["trajectory"] + ".yaml") << "}\n"
-      << "  gpc_controller: {config: " << source_path("config/controllers/" + o["controller"] + ".yaml") << "}\n"
-      << "  drive_allocator: {config: " << source_path("config/controllers/" + o["controller"] + ".yaml") << "}\n"
-      << "  plant: {component: plant_simulator, config: " << source_path("config/plants/" + o["plant"] + ".yaml") << "}\n";
+      << "  trajectory_planner: {config: "
+      << source_path("config/trajectories/" + o["trajectory"] + ".yaml") << "}\n"
+      << "  gpc_controller: {config: "
+      << source_path("config/controllers/" + o["controller"] + ".yaml") << "}\n"
+      << "  drive_allocator: {config: "
+      << source_path("config/controllers/" + o["controller"] + ".yaml") << "}\n"
+      << "  plant: {component: plant_simulator, config: "
+      << source_path("config/plants/" + o["plant"] + ".yaml") << "}\n";
   return file;
 }
 
@@ -106,20 +112,23 @@ TEST(ClosedLoop, TheNonRedundantAndThePointRobotsTrackToo) {
   EXPECT_LE(b.summary.max_tracking_error_m, 10e-6);
   EXPECT_EQ(b.summary.controller_faults, 0);
   RecordProperty("planar_3rrr_max_error_um", std::to_string(a.summary.max_tracking_error_m * 1e6));
-  RecordProperty("planar_point_3rr_max_error_um", std::to_string(b.summary.max_tracking_error_m * 1e6));
+  RecordProperty("planar_point_3rr_max_error_um",
+                 std::to_string(b.summary.max_tracking_error_m * 1e6));
 }
 
 TEST(ClosedLoop, WithDrivesTheErrorIsLargerThanOnTheIdealPlant) {
-  const LoopResult ideal = run(write_deploy("fig5_ideal", {{"controller", "fig5"}, {"trajectory", "slow"}}));
+  const LoopResult ideal =
+      run(write_deploy("fig5_ideal", {{"controller", "fig5"}, {"trajectory", "slow"}}));
   const LoopResult drives = run(write_deploy(
       "fig5_drives", {{"controller", "fig5"}, {"trajectory", "slow"}, {"plant", "with_drives"}}));
   EXPECT_GT(drives.summary.max_tracking_error_m, ideal.summary.max_tracking_error_m);
-  EXPECT_EQ(drives.summary.torque_sign_changes, 0);  // antibacklash holds on the real gears too
+  EXPECT_EQ(drives.summary.torque_sign_changes, 0);      // antibacklash holds on the real gears too
   EXPECT_LT(drives.summary.max_tracking_error_m, 1e-3);  // stable: no limit cycle in the play
 }
 
 TEST(ClosedLoop, LockstepRunsRepeatBitForBit) {
-  const std::string file = write_deploy("repeat", {{"plant", "with_drives"}, {"controller", "fig5"}});
+  const std::string file =
+      write_deploy("repeat", {{"plant", "with_drives"}, {"controller", "fig5"}});
   const LoopResult a = run(file), b = run(file);
   ASSERT_EQ(a.log.rows().size(), b.log.rows().size());
   for (std::size_t i = 0; i < a.log.rows().size(); ++i) {
@@ -154,8 +163,8 @@ TEST(Supervision, APathBeyondTheTorqueLimitsFaultsOnItsFollowingError) {
                          "  - {type: line, to: [0.0, 0.0, 0.0], duration: 0.267}\n"
                          "  - {type: dwell, duration: 0.2}\n";
   RunSetup setup = load_run_setup(write_deploy("fast", {}));
-  setup.trajectory = std::make_unique<Trajectory>(Trajectory::plan(
-      load_trajectory_config(traj, 3), *setup.model, setup.deploy.Ts));
+  setup.trajectory = std::make_unique<Trajectory>(
+      Trajectory::plan(load_trajectory_config(traj, 3), *setup.model, setup.deploy.Ts));
   const LoopResult r = OfflineLoop(setup).run();
   EXPECT_TRUE(r.summary.faulted);
   EXPECT_FALSE(r.summary.passed);
@@ -287,7 +296,8 @@ TEST(RunSetup, AModelErrorChangesThePlantsRobotAndNotTheControllers) {
     const std::size_t at = deploy.find(plant_line);
     ASSERT_NE(at, std::string::npos);
     const std::size_t end = deploy.find("}\n", at);
-    deploy.insert(end, ", model_error: {link_mass_scale: 1.2, payload: {mass: 0.5, inertia: 2.6e-3}}");
+    deploy.insert(end,
+                  ", model_error: {link_mass_scale: 1.2, payload: {mass: 0.5, inertia: 2.6e-3}}");
     std::ofstream(file) << deploy;
   }
   const RunSetup setup = load_run_setup(file);

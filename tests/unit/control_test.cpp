@@ -7,8 +7,8 @@
 #include <random>
 #include <sstream>
 
-#include <Eigen/SVD>
 #include <gtest/gtest.h>
+#include <Eigen/SVD>
 
 #include "central_difference.hpp"
 #include "control/controller_config.hpp"
@@ -129,7 +129,9 @@ TEST_P(LinearizationTest, ZeroOrderHoldMatchesIntegratingTheLinearModel) {
   Eigen::VectorXd X = X0;
   const int steps = 1000;
   const double dt = kTs / steps;
-  const auto f = [&](const Eigen::VectorXd& Y) -> Eigen::VectorXd { return dm.Ac * Y + dm.Bc * u + dm.c; };
+  const auto f = [&](const Eigen::VectorXd& Y) -> Eigen::VectorXd {
+    return dm.Ac * Y + dm.Bc * u + dm.c;
+  };
   for (int i = 0; i < steps; ++i) {
     const Eigen::VectorXd k1 = f(X), k2 = f(X + 0.5 * dt * k1), k3 = f(X + 0.5 * dt * k2),
                           k4 = f(X + dt * k3);
@@ -168,17 +170,18 @@ TEST_P(LinearizationTest, OneStepPredictionErrorIsOfThirdOrderInTs) {
   EXPECT_GT(errors[0] / errors[1], 6.0) << errors[0] << " " << errors[1];
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    RobotsAndDesigns, LinearizationTest,
-    ::testing::Values(DesignCase{"planar_4rrr", Design::kTwoStep},
-                      DesignCase{"planar_4rrr", Design::kDirect},
-                      DesignCase{"planar_3rrr", Design::kTwoStep},
-                      DesignCase{"planar_3rrr", Design::kDirect},
-                      DesignCase{"planar_point_3rr", Design::kTwoStep},
-                      DesignCase{"planar_point_3rr", Design::kDirect}),
-    [](const auto& param_info) {
-      return param_info.param.robot + (param_info.param.design == Design::kTwoStep ? "_two_step" : "_direct");
-    });
+INSTANTIATE_TEST_SUITE_P(RobotsAndDesigns, LinearizationTest,
+                         ::testing::Values(DesignCase{"planar_4rrr", Design::kTwoStep},
+                                           DesignCase{"planar_4rrr", Design::kDirect},
+                                           DesignCase{"planar_3rrr", Design::kTwoStep},
+                                           DesignCase{"planar_3rrr", Design::kDirect},
+                                           DesignCase{"planar_point_3rr", Design::kTwoStep},
+                                           DesignCase{"planar_point_3rr", Design::kDirect}),
+                         [](const auto& param_info) {
+                           return param_info.param.robot +
+                                  (param_info.param.design == Design::kTwoStep ? "_two_step"
+                                                                               : "_direct");
+                         });
 
 TEST(MatrixExponential, MatchesTheRotationGenerator) {
   AugmentedMatrix E = AugmentedMatrix::Zero(2, 2), out(2, 2);
@@ -258,7 +261,8 @@ TEST_P(LawEquivalenceTest, SquareRootLawsMatchClassicalLaw) {
             LawStatus::kOk);
 
   // Tolerance from the conditioning: the normal equations of (11) solve a system of condition
-  // cond(H) = cond(A)^2, where A is the stacked matrix of (14) (columns scaled as the solve sees them).
+  // cond(H) = cond(A)^2, where A is the stacked matrix of (14) (columns scaled as the solve sees
+  // them).
   Eigen::MatrixXd H = lp.p.G.transpose() * lp.p.G;
   H.diagonal().array() += c.lambda;
   H += c.velocity_weight * lp.p.Gv.transpose() * lp.p.Gv;
@@ -285,9 +289,11 @@ TEST_P(LawEquivalenceTest, SquareRootLawsMatchClassicalLaw) {
   RecordProperty("cond_H", std::to_string(cond));
   RecordProperty("relative_difference_classical", std::to_string(rel_c));
   RecordProperty("relative_difference_structured", std::to_string(rel_s));
-  std::printf("N %d nu %d lambda %g mu %g qv %g: cond %.3g classical %.3g structured %.3g "
-              "|cz| %.6g rel %.3g\n", c.N, lp.nu, c.lambda, c.smoothing, c.velocity_weight, cond,
-              rel_c, rel_s, j_s, std::abs(j_s - direct_s) / j_s);
+  std::printf(
+      "N %d nu %d lambda %g mu %g qv %g: cond %.3g classical %.3g structured %.3g "
+      "|cz| %.6g rel %.3g\n",
+      c.N, lp.nu, c.lambda, c.smoothing, c.velocity_weight, cond, rel_c, rel_s, j_s,
+      std::abs(j_s - direct_s) / j_s);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -368,8 +374,7 @@ TEST(PredictiveLaw, ZeroLambdaInTheRedundantDirectDesignGivesTheMinimumNormSolut
   // The structured recursion detects the singular R_uu and falls back to the dense COD.
   EXPECT_EQ(law.solve_square_root_structured(lp.p, lp.w, lp.wv, lp.u_prev, u_s, j_s),
             LawStatus::kPseudoInverse);
-  const Eigen::VectorXd expected =
-      lp.p.G.completeOrthogonalDecomposition().solve(lp.w - lp.p.f);
+  const Eigen::VectorXd expected = lp.p.G.completeOrthogonalDecomposition().solve(lp.w - lp.p.f);
   EXPECT_LT((u_c - expected).norm(), 1e-6 * expected.norm());
   EXPECT_LT((u_d - expected).norm(), 1e-6 * expected.norm());
   EXPECT_EQ(u_s, u_d);
@@ -384,7 +389,8 @@ TEST(PathController, StepAllocatesNothing) {
   // Every solver, both designs; the paper criterion with smoothing (the structured law carries
   // u_{j-1} in its state) and the tracking criterion with the observer (velocity rows).
   for (const Design design : {Design::kTwoStep, Design::kDirect}) {
-    for (const Solver solver : {Solver::kClassical, Solver::kSquareRoot, Solver::kSquareRootDense}) {
+    for (const Solver solver :
+         {Solver::kClassical, Solver::kSquareRoot, Solver::kSquareRootDense}) {
       for (const Criterion criterion : {Criterion::kPaper, Criterion::kTracking}) {
         ControllerSettings cs;
         cs.design = design;
@@ -402,7 +408,8 @@ TEST(PathController, StepAllocatesNothing) {
         const Eigen::VectorXd q1 = s.segment(3, 4), dq1 = Eigen::VectorXd::Zero(4);
         Eigen::VectorXd w = Eigen::VectorXd::Zero(cs.law.horizon * 3);
         ControllerOutput out;
-        ASSERT_TRUE(usable(controller.step(q1, dq1, w, w, out))) << to_string(out.status);  // warm-up
+        ASSERT_TRUE(usable(controller.step(q1, dq1, w, w, out)))
+            << to_string(out.status);  // warm-up
         test::MallocCounter counter;
         for (int i = 0; i < 5; ++i) controller.step(q1, dq1, w, w, out);
         EXPECT_EQ(counter.count(), 0u) << to_string(out.status);
@@ -420,8 +427,10 @@ TEST(PathController, NonFiniteMeasurementIsRejected) {
   Eigen::VectorXd q1 = Eigen::VectorXd::Zero(4), dq1 = Eigen::VectorXd::Zero(4);
   q1(2) = std::numeric_limits<double>::quiet_NaN();
   ControllerOutput out;
-  EXPECT_EQ(controller.step(q1, dq1, Eigen::VectorXd::Zero(30), Eigen::VectorXd::Zero(30), out), ControllerStatus::kBadInput);
-  EXPECT_EQ(controller.step(Eigen::VectorXd::Zero(3), dq1, Eigen::VectorXd::Zero(30), Eigen::VectorXd::Zero(30), out),
+  EXPECT_EQ(controller.step(q1, dq1, Eigen::VectorXd::Zero(30), Eigen::VectorXd::Zero(30), out),
+            ControllerStatus::kBadInput);
+  EXPECT_EQ(controller.step(Eigen::VectorXd::Zero(3), dq1, Eigen::VectorXd::Zero(30),
+                            Eigen::VectorXd::Zero(30), out),
             ControllerStatus::kBadInput);
 }
 

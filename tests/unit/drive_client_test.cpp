@@ -76,8 +76,7 @@ TEST_F(DriveClientCore, ReceiveFilteringDropsEachBadDatagramByItsReason) {
   const std::size_t n = bridge.last().size;
   // The same answer again: a duplicate. From another address: foreign. A flipped bit: CRC.
   EXPECT_EQ(client.receive(answer.data(), n, TestBridge::kDrivesAt), Received::kDropped);
-  EXPECT_EQ(client.receive(answer.data(), n, dp::Endpoint{0x7F000001u, 40000}),
-            Received::kDropped);
+  EXPECT_EQ(client.receive(answer.data(), n, dp::Endpoint{0x7F000001u, 40000}), Received::kDropped);
   answer[30] ^= 0x10u;
   EXPECT_EQ(client.receive(answer.data(), n, TestBridge::kDrivesAt), Received::kDropped);
   EXPECT_EQ(client.counters().consecutive_errors, 1);
@@ -90,8 +89,8 @@ TEST_F(DriveClientCore, ReceiveFilteringDropsEachBadDatagramByItsReason) {
   const std::size_t t1 =
       client.target(100, cw::kEnableOperation, zero.data(), frame.data(), frame.size());
   Buffer answer1{};
-  const emulator::Outgoing o1 =
-      e.handle(frame.data(), t1, {0x7F000001u, 47098}, bridge.now_ns, answer1.data(), answer1.size());
+  const emulator::Outgoing o1 = e.handle(frame.data(), t1, {0x7F000001u, 47098}, bridge.now_ns,
+                                         answer1.data(), answer1.size());
   const std::size_t t2 =
       client.target(101, cw::kEnableOperation, zero.data(), frame.data(), frame.size());
   Buffer answer2{};

@@ -53,7 +53,8 @@ class LoopbackLink {
   bool exchange(std::size_t n, dp::Received want) {
     last_tx_ = tx_;
     last_size_ = n;
-    if (n == 0 || socket_.send_to(client_.drives_endpoint(), tx_.data(), n) != dp::SocketStatus::kOk) {
+    if (n == 0 ||
+        socket_.send_to(client_.drives_endpoint(), tx_.data(), n) != dp::SocketStatus::kOk) {
       return false;
     }
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(2);
@@ -68,11 +69,14 @@ class LoopbackLink {
     }
     return false;
   }
-  bool identify() { return exchange(client_.identity_request(tx_.data(), tx_.size()), dp::Received::kIdentity); }
+  bool identify() {
+    return exchange(client_.identity_request(tx_.data(), tx_.size()), dp::Received::kIdentity);
+  }
   bool cycle(std::uint64_t k, std::uint16_t word, double torque) {
     std::array<double, dp::kMaxDrives> t{};
     t.fill(torque);
-    return exchange(client_.target(k, word, t.data(), tx_.data(), tx_.size()), dp::Received::kActual);
+    return exchange(client_.target(k, word, t.data(), tx_.data(), tx_.size()),
+                    dp::Received::kActual);
   }
 
   dp::DriveClient client_;

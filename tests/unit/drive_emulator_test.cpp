@@ -16,7 +16,6 @@ using dp::FrameType;
 using test::source_path;
 using namespace pgpc::test_link;
 
-
 TEST_F(DriveEmulatorCore, IdentityReplyDescribesTheRobotsDrives) {
   emulator::DriveEmulator e;
   e.configure(setup_);
@@ -432,7 +431,6 @@ TEST(DriveEmulatorConfig, WithoutAConfigFileTheWithDrivesProfileIsFound) {
   EXPECT_EQ(s.plant.profile, PlantProfile::kWithDrives);
   EXPECT_EQ(s.initial_pose.size(), 3);
 }
-
 
 }  // namespace
 }  // namespace pgpc

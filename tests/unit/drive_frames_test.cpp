@@ -291,6 +291,5 @@ TEST(DriveFrames, EncodeAndDecodeAllocateNothing) {
   EXPECT_GT(total, 0u);
 }
 
-
 }  // namespace
 }  // namespace pgpc

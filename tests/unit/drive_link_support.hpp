@@ -32,7 +32,6 @@
 #include "malloc_counter.hpp"
 #include "test_robots.hpp"
 
-
 namespace pgpc::test_link {
 
 namespace dp = drive_protocol;
@@ -127,7 +126,8 @@ class TestBridge {
   bool identify(dp::IdentityReply& out) {
     const std::size_t n = client_.identity_request(frame_.data(), frame_.size());
     const emulator::Outgoing o = raw(frame_.data(), n);
-    if (o.size == 0 || client_.receive(reply_.data(), o.size, kDrivesAt) != dp::Received::kIdentity) {
+    if (o.size == 0 ||
+        client_.receive(reply_.data(), o.size, kDrivesAt) != dp::Received::kIdentity) {
       return false;
     }
     out = client_.identity();

@@ -57,6 +57,5 @@ TEST(DriveSequence, DistanceIsSignedModuloTwoToThe32) {
   EXPECT_EQ(dp::sequence_distance(0u, 0x80000000u), -0x80000000LL);
 }
 
-
 }  // namespace
 }  // namespace pgpc

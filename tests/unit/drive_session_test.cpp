@@ -425,8 +425,9 @@ TEST_F(DriveSessionAttack, AnOldSessionsIdentityReplyIsRefusedByARestartedBridge
     TestBridge first(e);
     ASSERT_TRUE(first.identify(id));
     old_reply = first.reply_bytes();
-    old_size = first.last().size > 0 ? first.last().size
-                                     : dp::frame_size(dp::FrameType::kIdentityReply, id.drive_count);
+    old_size = first.last().size > 0
+                   ? first.last().size
+                   : dp::frame_size(dp::FrameType::kIdentityReply, id.drive_count);
   }
   // A restarted bridge: its first request has the same sequence number (0) as the old one's,
   // so only the MAC (under a key from its new nonce) tells the old reply from a fresh one.
@@ -435,7 +436,8 @@ TEST_F(DriveSessionAttack, AnOldSessionsIdentityReplyIsRefusedByARestartedBridge
   Buffer request{};
   const std::size_t n = client.identity_request(request.data(), request.size());
   ASSERT_GT(n, 0u);
-  EXPECT_EQ(client.receive(old_reply.data(), old_size, TestBridge::kDrivesAt), dp::Received::kDropped);
+  EXPECT_EQ(client.receive(old_reply.data(), old_size, TestBridge::kDrivesAt),
+            dp::Received::kDropped);
   EXPECT_EQ(client.counters().dropped_bad_mac, 1u);
   EXPECT_FALSE(client.identified());
   report("old_identity_reply", 1, client.identified() ? 1 : 0, 0, 0);

@@ -170,6 +170,5 @@ TEST(DriveStateMachine, FaultKeepsItsFirstCodeAndComesFromAnyState) {
   EXPECT_EQ(d.state(), DriveState::kFault);
 }
 
-
 }  // namespace
 }  // namespace pgpc

@@ -23,7 +23,8 @@ TEST(FollowingError, InsideTheWindowNeverFaults) {
   m.configure(window(0.02, 0.1, 0.05), 0.01);
   const Eigen::Vector3d w(0.1, 0.2, 0.0);
   for (std::uint64_t k = 0; k < 1000; ++k) {
-    EXPECT_EQ(m.check(k, w + Eigen::Vector3d(0.0199, 0.0, 0.099), w), FollowingErrorStatus::kInside);
+    EXPECT_EQ(m.check(k, w + Eigen::Vector3d(0.0199, 0.0, 0.099), w),
+              FollowingErrorStatus::kInside);
   }
   EXPECT_FALSE(m.faulted());
   EXPECT_NEAR(m.max_position_error(), 0.0199, 1e-15);
@@ -35,7 +36,8 @@ TEST(FollowingError, OutsideForTheTimeFaultsAtTheSampleThatCompletesIt) {
   const Eigen::Vector3d w = Eigen::Vector3d::Zero(), out(0.025, 0.0, 0.0);
   EXPECT_EQ(m.check(10, out, w), FollowingErrorStatus::kOutside);
   EXPECT_EQ(m.check(11, w, w), FollowingErrorStatus::kInside);  // back inside: the count restarts
-  for (std::uint64_t k = 12; k < 16; ++k) EXPECT_EQ(m.check(k, out, w), FollowingErrorStatus::kOutside);
+  for (std::uint64_t k = 12; k < 16; ++k)
+    EXPECT_EQ(m.check(k, out, w), FollowingErrorStatus::kOutside);
   EXPECT_EQ(m.check(16, out, w), FollowingErrorStatus::kFault);
   EXPECT_EQ(m.fault_sample(), 16u);
   EXPECT_DOUBLE_EQ(m.fault_position_error(), 0.025);
@@ -81,7 +83,8 @@ namespace pgpc {
 namespace {
 
 TEST(FrozenEncoder, AnEncoderThatStopsCountingWhileTheModelSaysItMovesFaultsNamingTheDrive) {
-  const RobotModel model(load_robot_description(test::source_path("config/robots/planar_4rrr.yaml")));
+  const RobotModel model(
+      load_robot_description(test::source_path("config/robots/planar_4rrr.yaml")));
   SupervisionConfig s;  // 0.02 s, 20 steps of 2.4e-6 rad
   FrozenEncoderMonitor m;
   m.configure(model, s, 0.01);
@@ -100,11 +103,13 @@ TEST(FrozenEncoder, AnEncoderThatStopsCountingWhileTheModelSaysItMovesFaultsNami
   ASSERT_TRUE(m.faulted());
   EXPECT_EQ(m.fault_drive(), 2);
   EXPECT_EQ(fault_at, 12u);  // 2 held samples (0.02 s) after the last change, read at sample 10
-  EXPECT_NE(m.describe().find("frozen encoder: drive 2 (0-based)"), std::string::npos) << m.describe();
+  EXPECT_NE(m.describe().find("frozen encoder: drive 2 (0-based)"), std::string::npos)
+      << m.describe();
 }
 
 TEST(FrozenEncoder, AtRestOrUnderAPureNullSpacePreloadNothingFaults) {
-  const RobotModel model(load_robot_description(test::source_path("config/robots/planar_4rrr.yaml")));
+  const RobotModel model(
+      load_robot_description(test::source_path("config/robots/planar_4rrr.yaml")));
   FrozenEncoderMonitor m;
   m.configure(model, SupervisionConfig{}, 0.01);
   const Eigen::Vector4d q1(0.1, 0.2, 0.3, 0.4);

@@ -73,9 +73,9 @@ struct Cursor {
 
 struct Record {
   std::uint8_t opcode;
-  std::size_t offset;        ///< of the opcode in the file (or in the chunk's records)
-  std::size_t content;       ///< where the content starts
-  std::uint64_t length;      ///< of the content
+  std::size_t offset;    ///< of the opcode in the file (or in the chunk's records)
+  std::size_t content;   ///< where the content starts
+  std::uint64_t length;  ///< of the content
 };
 
 /// The records of [begin, end) of `b`; false if a length runs past the end.

@@ -46,11 +46,11 @@ PlantConfig drives_with_exact_encoders(const std::string& profile = "with_drives
 }
 
 struct EnergyRun {
-  double max_energy_error = 0.0;   // max |E(t) - E(0)| [J]
-  double max_kinetic = 0.0;        // peak kinetic energy of the links [J]
-  double max_constraint = 0.0;     // max |f(s)| [m]
+  double max_energy_error = 0.0;         // max |E(t) - E(0)| [J]
+  double max_kinetic = 0.0;              // peak kinetic energy of the links [J]
+  double max_constraint = 0.0;           // max |f(s)| [m]
   double max_velocity_constraint = 0.0;  // max |Phi_s s'| [m/s]
-  int not_ok = 0;                  // steps that did not return kOk
+  int not_ok = 0;                        // steps that did not return kOk
 };
 
 /// Ten seconds of the unforced plant from (x0, x0') with energy and drift bookkeeping.
@@ -267,8 +267,8 @@ class PlantProfiles : public ::testing::TestWithParam<std::string> {};
 TEST_P(PlantProfiles, StepAndMeasureAllocateNothing) {
   if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
   // Each profile on the robot it was made for.
-  const RobotModel model =
-      load_shipped_robot(GetParam() == std::string("with_drives") ? "planar_4rrr" : "planar_4rrr_small");
+  const RobotModel model = load_shipped_robot(
+      GetParam() == std::string("with_drives") ? "planar_4rrr" : "planar_4rrr_small");
   const bool baumgarte = GetParam() == std::string("ideal_baumgarte");
   PlantConfig config = shipped_plant(baumgarte ? "ideal" : GetParam());
   if (baumgarte) {  // the other stabilisation path
@@ -391,7 +391,8 @@ TEST(PlantSafety, NonFiniteTorqueIsNeverIntegrated) {
     tau(2) = -std::numeric_limits<double>::infinity();
     EXPECT_EQ(broken.step(tau), PlantStatus::kNonFinite) << profile;
     EXPECT_EQ(broken.step(Eigen::VectorXd::Constant(3, 0.3)), PlantStatus::kNonFinite) << "size";
-    for (int k = 0; k < 3; ++k) EXPECT_EQ(reference.step(Eigen::VectorXd::Zero(4)), PlantStatus::kOk);
+    for (int k = 0; k < 3; ++k)
+      EXPECT_EQ(reference.step(Eigen::VectorXd::Zero(4)), PlantStatus::kOk);
     EXPECT_EQ(broken.applied_torque(), DriveVector::Zero(4));
     EXPECT_EQ(broken.coordinates(), reference.coordinates()) << profile;
     EXPECT_EQ(broken.coordinate_rates(), reference.coordinate_rates()) << profile;
@@ -427,7 +428,8 @@ TEST(PlantSafety, ConstraintDriftBeyondTheBoundIsReported) {
   plant.configure(model, config, kTs, start_pose(model));
   plant.set_state(start_pose(model), start_rate(model));
   PlantStatus status = PlantStatus::kOk;
-  for (int k = 0; k < 10 && status == PlantStatus::kOk; ++k) status = plant.step(Eigen::VectorXd::Zero(4));
+  for (int k = 0; k < 10 && status == PlantStatus::kOk; ++k)
+    status = plant.step(Eigen::VectorXd::Zero(4));
   EXPECT_EQ(status, PlantStatus::kConstraintDrift);
   EXPECT_GE(plant.constraint_drift_count(), 1);
 }
@@ -575,15 +577,16 @@ TEST(PlantConfigFile, ShippedProfilesLoad) {
   EXPECT_EQ(lab.encoder.counts_per_revolution, 131072);
   // The laboratory profile is stable on the laboratory robot at its sub-steps.
   PlantSimulator plant;
-  EXPECT_NO_THROW(plant.configure(load_shipped_robot("planar_4rrr"), lab, kTs,
-                                  Eigen::Vector3d::Zero()));
+  EXPECT_NO_THROW(
+      plant.configure(load_shipped_robot("planar_4rrr"), lab, kTs, Eigen::Vector3d::Zero()));
 }
 
 TEST(PlantConfigFile, UnknownKeyIsRejectedNamingIt) {
   const std::string file = write_plant_file(
       "typo_plant.yaml", "profile: with_drives\ndrives: {viscous_frictoin: 1.0e-3}\n");
   const std::string message = config_error_of([&] { load_plant_config(file); });
-  EXPECT_NE(message.find("typo_plant.yaml: drives.viscous_frictoin: unknown key"), std::string::npos)
+  EXPECT_NE(message.find("typo_plant.yaml: drives.viscous_frictoin: unknown key"),
+            std::string::npos)
       << message;
 }
 
@@ -606,8 +609,8 @@ TEST(PlantConfigFile, IdealProfileWithDriveEffectsIsRejected) {
 }
 
 TEST(PlantConfigFile, BacklashNeedsTheTwoMassGear) {
-  const std::string file = write_plant_file(
-      "rigid_backlash.yaml", "profile: with_drives\ndrives: {backlash: 1.0e-3}\n");
+  const std::string file =
+      write_plant_file("rigid_backlash.yaml", "profile: with_drives\ndrives: {backlash: 1.0e-3}\n");
   const std::string message = config_error_of([&] { load_plant_config(file); });
   EXPECT_NE(message.find("rigid_backlash.yaml: drives.backlash: needs the two-mass gear"),
             std::string::npos)

@@ -55,30 +55,34 @@ RestMeasure measure_rest(const RunLog& log, double Ts) {
 /// The default path with a 3 s dwell appended, with the controller file `controller` (a path);
 /// `plant` the plant entry's config and anything after it.
 RunSetup dwell_setup(const std::string& name, const std::string& controller,
-                      const std::string& plant = source_path("config/plants/ideal.yaml")) {
+                     const std::string& plant = source_path("config/plants/ideal.yaml")) {
   const std::string file = ::testing::TempDir() + "ringing_" + name + ".yaml";
   std::ofstream(file) << "name: ringing_" << name << "\nTs: 0.01\ntiming: lockstep\n"
                       << "robot: " << source_path("config/robots/planar_4rrr.yaml") << "\n"
-                      << "dds: {domain_id: 0, qos_profiles: " << source_path("deploy/qos/profiles.xml") << "}\n"
+                      << "dds: {domain_id: 0, qos_profiles: "
+                      << source_path("deploy/qos/profiles.xml") << "}\n"
                       << "processes:\n"
-                      << "  trajectory_planner: {config: " << source_path("config/trajectories/default.yaml") << "}\n"
+                      << "  trajectory_planner: {config: "
+                      << source_path("config/trajectories/default.yaml") << "}\n"
                       << "  gpc_controller: {config: " << controller << "}\n"
                       << "  drive_allocator: {config: " << controller << "}\n"
                       << "  plant: {component: plant_simulator, config: " << plant << "}\n";
   RunSetup setup = load_run_setup(file);
-  TrajectoryConfig path = load_trajectory_config(source_path("config/trajectories/default.yaml"),
-                                                 setup.model->dof());
+  TrajectoryConfig path =
+      load_trajectory_config(source_path("config/trajectories/default.yaml"), setup.model->dof());
   SegmentConfig dwell;
   dwell.kind = SegmentKind::kDwell;
   dwell.duration = 3.0;
   path.segments.push_back(dwell);
-  setup.trajectory = std::make_unique<Trajectory>(Trajectory::plan(path, *setup.model, setup.deploy.Ts));
+  setup.trajectory =
+      std::make_unique<Trajectory>(Trajectory::plan(path, *setup.model, setup.deploy.Ts));
   return setup;
 }
 
 /// A controller file: two-step, lambda = 1e-12 (Fig. 3a), the criterion given, antibacklash
 /// (Fig. 3b: tau_min 0.5 N m, alternating signs) on or off.
-std::string controller_file(const std::string& name, const std::string& criterion, bool antibacklash) {
+std::string controller_file(const std::string& name, const std::string& criterion,
+                            bool antibacklash) {
   const std::string file = ::testing::TempDir() + "ringing_ctrl_" + name + ".yaml";
   std::ofstream out(file);
   out << "name: " << name << "\ngpc: {criterion: " << criterion
@@ -105,10 +109,14 @@ DwellRun dwell_run(const std::string& name, const std::string& controller,
 }
 
 void record(const std::string& prefix, const DwellRun& r) {
-  ::testing::Test::RecordProperty(prefix + "_max_error_um", std::to_string(r.result.summary.max_tracking_error_m * 1e6));
-  ::testing::Test::RecordProperty(prefix + "_intersample_error_um", std::to_string(r.result.max_intersample_error_m * 1e6));
-  ::testing::Test::RecordProperty(prefix + "_rest_step_share", std::to_string(r.rest.max_step_share));
-  ::testing::Test::RecordProperty(prefix + "_rest_sign_changes", std::to_string(r.rest.sign_changes));
+  ::testing::Test::RecordProperty(prefix + "_max_error_um",
+                                  std::to_string(r.result.summary.max_tracking_error_m * 1e6));
+  ::testing::Test::RecordProperty(prefix + "_intersample_error_um",
+                                  std::to_string(r.result.max_intersample_error_m * 1e6));
+  ::testing::Test::RecordProperty(prefix + "_rest_step_share",
+                                  std::to_string(r.rest.max_step_share));
+  ::testing::Test::RecordProperty(prefix + "_rest_sign_changes",
+                                  std::to_string(r.rest.sign_changes));
 }
 
 TEST(Ringing, TheDefaultControllerSettlesAtRestAndBetweenTheSamples) {
@@ -121,8 +129,10 @@ TEST(Ringing, TheDefaultControllerSettlesAtRestAndBetweenTheSamples) {
   EXPECT_EQ(tracking.result.info.criterion, "tracking");
   EXPECT_LE(tracking.rest.max_step_share, 1e-4);
   EXPECT_EQ(tracking.rest.sign_changes, 0);
-  EXPECT_LE(tracking.result.max_intersample_error_m, 3.0 * tracking.result.summary.max_tracking_error_m);
-  EXPECT_LE(tracking.result.summary.max_tracking_error_m, 2.0 * paper.result.summary.max_tracking_error_m);
+  EXPECT_LE(tracking.result.max_intersample_error_m,
+            3.0 * tracking.result.summary.max_tracking_error_m);
+  EXPECT_LE(tracking.result.summary.max_tracking_error_m,
+            2.0 * paper.result.summary.max_tracking_error_m);
   // The same measure on the paper's (9) shows the ringing (about 2e-3 of peak per sample).
   EXPECT_EQ(paper.result.info.criterion, "paper");
   EXPECT_GT(paper.rest.max_step_share, 1e-3);
@@ -138,8 +148,10 @@ TEST(Ringing, WithAntibacklashTheTorquesSettleAroundThePreload) {
   EXPECT_LE(tracking.rest.max_step_share, 1e-4);
   EXPECT_EQ(tracking.rest.sign_changes, 0);
   EXPECT_EQ(tracking.result.summary.torque_sign_changes, 0);  // the preload keeps every sign
-  EXPECT_LE(tracking.result.max_intersample_error_m, 3.0 * tracking.result.summary.max_tracking_error_m);
-  EXPECT_LE(tracking.result.summary.max_tracking_error_m, 2.0 * paper.result.summary.max_tracking_error_m);
+  EXPECT_LE(tracking.result.max_intersample_error_m,
+            3.0 * tracking.result.summary.max_tracking_error_m);
+  EXPECT_LE(tracking.result.summary.max_tracking_error_m,
+            2.0 * paper.result.summary.max_tracking_error_m);
   EXPECT_GT(paper.rest.max_step_share, 1e-3);  // the paper's (9) rings around the preload
 }
 
@@ -160,12 +172,14 @@ std::string without_observer() {
 /// quantisation and noise.
 std::string drives_plant(const std::string& name, bool encoders) {
   const std::string file = ::testing::TempDir() + "drives_" + name + ".yaml";
-  std::ofstream(file) << "profile: with_drives\nsubsteps: 40\n"
-                      << "drives: {rotor_inertia: true, viscous_friction: 0.02, coulomb_friction: 0.3, "
-                         "coulomb_velocity: 1.0e-2, gear_stiffness: 3.0e5, gear_damping: 5.7, backlash: 0.0}\n"
-                      << (encoders ? "encoder: {counts_per_revolution: 131072, angle_noise: 2.0e-6, "
-                                     "velocity_noise: 1.0e-3, seed: 1}\n"
-                                   : "encoder: {counts_per_revolution: 0, angle_noise: 0.0, velocity_noise: 0.0}\n");
+  std::ofstream(file)
+      << "profile: with_drives\nsubsteps: 40\n"
+      << "drives: {rotor_inertia: true, viscous_friction: 0.02, coulomb_friction: 0.3, "
+         "coulomb_velocity: 1.0e-2, gear_stiffness: 3.0e5, gear_damping: 5.7, backlash: 0.0}\n"
+      << (encoders
+              ? "encoder: {counts_per_revolution: 131072, angle_noise: 2.0e-6, "
+                "velocity_noise: 1.0e-3, seed: 1}\n"
+              : "encoder: {counts_per_revolution: 0, angle_noise: 0.0, velocity_noise: 0.0}\n");
   return file;
 }
 
@@ -186,7 +200,8 @@ TEST(OffsetFree, TheObserverRemovesMostOfAModelErrorTheControllerDoesNotKnow) {
   // Measured: 7.8 um against 57.7 um without the observer (matched: 0.61 um). The issue's
   // target, 2x the matched run, is not met: the force the model lacks is an inertia error,
   // proportional to the acceleration, and a constant-force estimate lags it by a sample.
-  EXPECT_LE(observed.result.summary.max_tracking_error_m, 0.2 * blind.result.summary.max_tracking_error_m);
+  EXPECT_LE(observed.result.summary.max_tracking_error_m,
+            0.2 * blind.result.summary.max_tracking_error_m);
   EXPECT_EQ(observed.rest.sign_changes, 0);
 }
 
@@ -195,18 +210,24 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   // Encoder effects off: what is left of the estimate error is the gears' twist (motor-side
   // encoders), which no estimate from them can see.
   const DwellRun clean = dwell_run("drives_clean", with, drives_plant("clean", false));
-  const DwellRun clean_off = dwell_run("drives_clean_off", without_observer(), drives_plant("clean", false));
+  const DwellRun clean_off =
+      dwell_run("drives_clean_off", without_observer(), drives_plant("clean", false));
   const DwellRun noisy = dwell_run("drives_noisy", with, drives_plant("noisy", true));
   record("drives_clean", clean);
   record("drives_clean_observer_off", clean_off);
   record("drives_encoders", noisy);
-  RecordProperty("drives_clean_estimate_error_um", std::to_string(clean.result.summary.max_estimate_error_m * 1e6));
-  RecordProperty("drives_encoders_estimate_error_um", std::to_string(noisy.result.summary.max_estimate_error_m * 1e6));
+  RecordProperty("drives_clean_estimate_error_um",
+                 std::to_string(clean.result.summary.max_estimate_error_m * 1e6));
+  RecordProperty("drives_encoders_estimate_error_um",
+                 std::to_string(noisy.result.summary.max_estimate_error_m * 1e6));
   // Measured: 14.2 um (29.6 um observer off) against a 9.2 um estimate error.
-  EXPECT_LE(clean.result.summary.max_tracking_error_m, 0.6 * clean_off.result.summary.max_tracking_error_m);
-  EXPECT_LE(clean.result.summary.max_tracking_error_m, 2.0 * clean.result.summary.max_estimate_error_m);
+  EXPECT_LE(clean.result.summary.max_tracking_error_m,
+            0.6 * clean_off.result.summary.max_tracking_error_m);
+  EXPECT_LE(clean.result.summary.max_tracking_error_m,
+            2.0 * clean.result.summary.max_estimate_error_m);
   // Measured: 20.8 um against a 10.8 um estimate error, no allocation at the limit.
-  EXPECT_LE(noisy.result.summary.max_tracking_error_m, 2.0 * noisy.result.summary.max_estimate_error_m);
+  EXPECT_LE(noisy.result.summary.max_tracking_error_m,
+            2.0 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(noisy.result.summary.limit_hit_samples, 0);
   EXPECT_TRUE(noisy.result.summary.passed) << noisy.result.summary.verdict;
 }

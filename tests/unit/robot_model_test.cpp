@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
-#include <sstream>
 #include <random>
 #include <sstream>
 
@@ -289,7 +288,8 @@ TEST(RobotConfig, NegativeLengthNamesFileAndKey) {
   {
     std::ofstream out(file);
     out << "name: bad\nplatform: {kind: rigid, mass: 1, inertia: 0.01}\n"
-           "arms:\n  - {base: [0,0], attachment: [0,0], l1: 0.2, l2: 0.2, elbow: 1, torque_limit: 1}\n"
+           "arms:\n  - {base: [0,0], attachment: [0,0], l1: 0.2, l2: 0.2, elbow: 1, torque_limit: "
+           "1}\n"
            "  - {base: [1,0], attachment: [0,0], l1: -0.3, l2: 0.2, elbow: 1, torque_limit: 1}\n"
            "  - {base: [0,1], attachment: [0,0], l1: 0.2, l2: 0.2, elbow: 1, torque_limit: 1}\n";
   }
@@ -297,7 +297,8 @@ TEST(RobotConfig, NegativeLengthNamesFileAndKey) {
     load_robot_description(file);
     FAIL() << "expected ConfigError";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("bad_robot.yaml: arms[1].l1: must be > 0"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("bad_robot.yaml: arms[1].l1: must be > 0"),
+              std::string::npos)
         << e.what();
   }
 }
@@ -333,7 +334,8 @@ TEST(RobotConfig, AHomeInsideTheSingularityMarginIsRefused) {
     FAIL() << "expected ConfigError";
   } catch (const ConfigError& e) {
     const std::string message = e.what();
-    EXPECT_NE(message.find("stretched_home.yaml: home: leg singularity measure "), std::string::npos)
+    EXPECT_NE(message.find("stretched_home.yaml: home: leg singularity measure "),
+              std::string::npos)
         << message;
     EXPECT_NE(message.find(" < margin 0.15 (arm 0)"), std::string::npos) << message;
   }

@@ -33,8 +33,8 @@ LogRow row(long long k, double err_x, Eigen::Vector2d tau, const std::string& st
 TEST(RunLog, TheSummaryCountsErrorsSignChangesBeyondTheDeadbandAndLimitHits) {
   RunLog log;
   log.add(row(0, 0.0, {1.0, -1.0}));
-  log.add(row(1, 3e-6, {-1.0, -1.0}));        // drive 0 changes sign
-  log.add(row(2, -4e-6, {-1.0, 5e-5}));       // drive 1: 5e-5 is inside the deadband (1e-4 of 1 N m)
+  log.add(row(1, 3e-6, {-1.0, -1.0}));   // drive 0 changes sign
+  log.add(row(2, -4e-6, {-1.0, 5e-5}));  // drive 1: 5e-5 is inside the deadband (1e-4 of 1 N m)
   log.add(row(3, 0.0, {-1.0, -5e-5}, "ok", "limit_hit"));
   const RunSummary s = log.summarize(0.5);
   EXPECT_EQ(s.samples, 4);
@@ -46,7 +46,7 @@ TEST(RunLog, TheSummaryCountsErrorsSignChangesBeyondTheDeadbandAndLimitHits) {
   EXPECT_EQ(s.torque_sign_changes, 1);
   EXPECT_DOUBLE_EQ(s.max_abs_torque_increment_Nm, 2.0);
   EXPECT_EQ(s.limit_hit_samples, 1);
-  EXPECT_TRUE(s.passed) << s.verdict;  // 1 of 4 at the limit, share 0.5 allowed
+  EXPECT_TRUE(s.passed) << s.verdict;       // 1 of 4 at the limit, share 0.5 allowed
   EXPECT_FALSE(log.summarize(0.2).passed);  // 25 % > 20 %
 }
 
@@ -73,7 +73,8 @@ std::string read(const std::string& path) {
 
 TEST(RunLog, TheStreamedCsvEqualsTheWrittenOneByteForByte) {
   RunLog log;
-  for (long long k = 0; k < 5; ++k) log.add(row(k, 1e-7 * static_cast<double>(k), {0.1 * static_cast<double>(k), -1.0}));
+  for (long long k = 0; k < 5; ++k)
+    log.add(row(k, 1e-7 * static_cast<double>(k), {0.1 * static_cast<double>(k), -1.0}));
   const std::string whole = ::testing::TempDir() + "run_log_whole.csv";
   const std::string streamed = ::testing::TempDir() + "run_log_streamed.csv";
   log.write_csv(whole);

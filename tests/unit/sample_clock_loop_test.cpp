@@ -284,8 +284,8 @@ TEST(SampleClockLoop, BadConfigurationsAreRefused) {
 TEST(SampleClockLoop, RunAllocatesNothingInEitherModeOverTheSimulatedDrives) {
   if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
   const RobotModel model = test::load_shipped_robot("planar_4rrr_small");
-  const PlantConfig plant = load_plant_config(
-      std::string(PGPC_SOURCE_DIR) + "/config/plants/with_drives_small.yaml");
+  const PlantConfig plant =
+      load_plant_config(std::string(PGPC_SOURCE_DIR) + "/config/plants/with_drives_small.yaml");
   for (const bool lockstep : {false, true}) {
     FakeClock clock;
     ScriptedPorts ports(clock);

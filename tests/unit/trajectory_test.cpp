@@ -13,8 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "config/config_node.hpp"
-#include "robot/pose_check.hpp"
 #include "malloc_counter.hpp"
+#include "robot/pose_check.hpp"
 #include "test_robots.hpp"
 #include "trajectory/trajectory.hpp"
 
@@ -380,7 +380,8 @@ TEST(Trajectory, PathNearALegSingularityIsRejectedNamingTheTimeAndThePoint) {
   EXPECT_TRUE(contains(message, " < margin 0.15 (arm")) << message;
   // The measure is printed with the digits that tell it from the margin.
   double printed = 0.0;
-  ASSERT_EQ(std::sscanf(message.c_str() + message.find("measure ") + 8, "%lf", &printed), 1) << message;
+  ASSERT_EQ(std::sscanf(message.c_str() + message.find("measure ") + 8, "%lf", &printed), 1)
+      << message;
   EXPECT_LT(printed, 0.15) << message;
 
   double t = 0.0;

@@ -55,9 +55,9 @@ class DuplicateKeyCheck : public YAML::EventHandler {
   struct Level {
     bool map = false;
     bool expect_key = true;
-    std::string key;                 // the key whose value is being read
+    std::string key;                   // the key whose value is being read
     std::map<std::string, int> lines;  // key -> line (1-based)
-    int index = 0;                   // sequence: the element being read
+    int index = 0;                     // sequence: the element being read
   };
 
   std::string path() const {
@@ -116,7 +116,8 @@ ConfigNode ConfigNode::load_file(const std::string& file) {
   if (ec) throw ConfigError(file + ": cannot read its size: " + ec.message());
   if (size == 0) throw ConfigError(file + ": the file is empty");
   if (size > kMaxConfigBytes) {
-    throw ConfigError(file + ": " + std::to_string(size) + " bytes, more than a config file may have (" +
+    throw ConfigError(file + ": " + std::to_string(size) +
+                      " bytes, more than a config file may have (" +
                       std::to_string(kMaxConfigBytes) + ")");
   }
   std::ifstream in(file, std::ios::binary);

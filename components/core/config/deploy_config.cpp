@@ -28,7 +28,8 @@ namespace {
 std::string existing_file(const ConfigNode& node, const std::string& key) {
   const std::string path = resolve_path(node.file(), node.text(key));
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) node.fail(key, path + " is a directory, expected a file");
+  if (std::filesystem::is_directory(path, ec))
+    node.fail(key, path + " is a directory, expected a file");
   if (!std::filesystem::is_regular_file(path, ec)) node.fail(key, "no such file: " + path);
   return path;
 }
@@ -66,7 +67,8 @@ DeployConfig load_deploy_config(const std::string& file) {
     s.frozen_encoder_counts = f.positive("counts", s.frozen_encoder_counts);
     f.finish();
   }
-  d.supervision.limit_hit_share = root.non_negative("limit_hit_share", d.supervision.limit_hit_share);
+  d.supervision.limit_hit_share =
+      root.non_negative("limit_hit_share", d.supervision.limit_hit_share);
   if (d.supervision.limit_hit_share > 1.0) root.fail("limit_hit_share", "must be in [0, 1]");
 
   const ConfigNode dds = root.child("dds");
@@ -91,11 +93,13 @@ DeployConfig load_deploy_config(const std::string& file) {
     if (d.discovery == "server") {
       d.discovery_server = disc.text("server");
       const auto colon = d.discovery_server.rfind(':');
-      if (colon == std::string::npos) disc.fail("server", "expected IP:PORT, got \"" + d.discovery_server + "\"");
+      if (colon == std::string::npos)
+        disc.fail("server", "expected IP:PORT, got \"" + d.discovery_server + "\"");
       ipv4("server", d.discovery_server.substr(0, colon));
       const std::string port = d.discovery_server.substr(colon + 1);
-      if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
-          std::stoi(port) < 1 || std::stoi(port) > 65535) {
+      if (port.empty() || port.size() > 5 ||
+          port.find_first_not_of("0123456789") != std::string::npos || std::stoi(port) < 1 ||
+          std::stoi(port) > 65535) {
         disc.fail("server", "the port must be 1..65535, got \"" + port + "\"");
       }
       d.discovery_server_external = disc.boolean("external", false);
@@ -109,8 +113,9 @@ DeployConfig load_deploy_config(const std::string& file) {
     }
     disc.finish();
     if (d.discovery != "multicast" && d.transport != "udp") {
-      dds.fail("discovery", "server and peers are for deployments across hosts: they need "
-                            "transport: udp");
+      dds.fail("discovery",
+               "server and peers are for deployments across hosts: they need "
+               "transport: udp");
     }
   }
   dds.finish();
@@ -127,7 +132,8 @@ DeployConfig load_deploy_config(const std::string& file) {
     s.finish();
   }
   if (d.discovery == "server" && d.security.enabled) {
-    root.fail("dds.discovery.mode", "server needs security: {enabled: false}: Fast DDS 2.9 has no "
+    root.fail("dds.discovery.mode",
+              "server needs security: {enabled: false}: Fast DDS 2.9 has no "
               "secure discovery server (it came in 2.10); a secure deployment across hosts uses "
               "mode: peers");
   }
@@ -165,8 +171,9 @@ DeployConfig load_deploy_config(const std::string& file) {
     const bool simulated = d.plant_component == simulator || p.has("stand_in");
     for (const char* key : {"robot", "model_error"}) {
       if (p.has(key) && !simulated) {
-        p.fail(key, "only a simulated robot (plant_simulator, or a hardware_bridge's stand_in) "
-                    "can differ from the robot file");
+        p.fail(key,
+               "only a simulated robot (plant_simulator, or a hardware_bridge's stand_in) "
+               "can differ from the robot file");
       }
     }
     if (p.has("robot")) d.plant_robot = existing_file(p, "robot");
@@ -177,7 +184,8 @@ DeployConfig load_deploy_config(const std::string& file) {
         const bool list = e.raw()["link_mass_scale"].IsSequence();
         const Eigen::VectorXd s = list ? e.vector("link_mass_scale", -1)
                                        : Eigen::VectorXd::Constant(1, e.number("link_mass_scale"));
-        if (s.size() < 1 || s.size() > kMaxArms) e.fail("link_mass_scale", "expected 1 to 8 numbers");
+        if (s.size() < 1 || s.size() > kMaxArms)
+          e.fail("link_mass_scale", "expected 1 to 8 numbers");
         for (Eigen::Index i = 0; i < s.size(); ++i) {
           if (!(s(i) > 0.0 && s(i) <= 100.0)) e.fail("link_mass_scale", "each must be in (0, 100]");
           me.link_mass_scale.push_back(s(i));

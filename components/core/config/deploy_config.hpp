@@ -21,10 +21,10 @@ enum class PlantComponent { kPlantSimulator, kHardwareBridge };
 /// on the platform pose the controller estimates from the encoders, against the reference w(k):
 /// a pose error outside the window for `time` faults the run (FollowingErrorMonitor).
 struct SupervisionConfig {
-  bool following_error = true;          ///< false: off, with a warning at start
-  double position_window = 0.02;        ///< |p_est - p_ref| (x, y) [m]
-  double orientation_window = 0.1;      ///< |phi_est - phi_ref| [rad] (3 DOF)
-  double following_error_time = 0.05;   ///< outside the window this long faults [s]
+  bool following_error = true;         ///< false: off, with a warning at start
+  double position_window = 0.02;       ///< |p_est - p_ref| (x, y) [m]
+  double orientation_window = 0.1;     ///< |phi_est - phi_ref| [rad] (3 DOF)
+  double following_error_time = 0.05;  ///< outside the window this long faults [s]
   /// A run whose allocations were at the torque limits in more than this share of its samples
   /// fails (non-zero exit) even without a following-error fault; 1 switches the check off.
   double limit_hit_share = 0.05;
@@ -32,8 +32,8 @@ struct SupervisionConfig {
   /// same for `frozen_encoder_time` while the model predicts it moved more than
   /// frozen_encoder_counts encoder steps faults the run, naming the drive.
   bool frozen_encoder = true;
-  double frozen_encoder_time = 0.02;   ///< [s]
-  double frozen_encoder_counts = 20.0; ///< predicted motion that must show [encoder steps]
+  double frozen_encoder_time = 0.02;    ///< [s]
+  double frozen_encoder_counts = 20.0;  ///< predicted motion that must show [encoder steps]
 };
 
 /// DDS Security (deploy file key `security`), on by default: each component authenticates with
@@ -47,15 +47,15 @@ struct SecurityConfig {
 struct DeployConfig {
   std::string name;
   std::string source;
-  double Ts = 0.01;                 ///< sample period [s]
+  double Ts = 0.01;  ///< sample period [s]
   TimingMode timing = TimingMode::kLockstep;
-  double command_timeout = 0.05;    ///< realtime: no command for this long -> safe state [s]
+  double command_timeout = 0.05;  ///< realtime: no command for this long -> safe state [s]
   SupervisionConfig supervision;
-  std::string robot;                ///< robot description file
+  std::string robot;  ///< robot description file
   // DDS
   int domain_id = 0;
-  std::string qos_profiles;         ///< Fast DDS XML profiles file
-  std::string transport = "shm";    ///< shm (shared memory + UDP loopback) or udp (UDP only)
+  std::string qos_profiles;       ///< Fast DDS XML profiles file
+  std::string transport = "shm";  ///< shm (shared memory + UDP loopback) or udp (UDP only)
   SecurityConfig security;
   /// How participants find each other (dds.discovery): multicast (Fast DDS's simple discovery),
   /// server (a Fast DDS Discovery Server at discovery_server "IP:PORT", which the launcher
@@ -66,11 +66,11 @@ struct DeployConfig {
   bool discovery_server_external = false;    ///< server: one already runs there
   std::vector<std::string> discovery_peers;  ///< IPv4 addresses (peers)
   // Processes and their configs.
-  std::string trajectory;           ///< trajectory_planner config
-  std::string controller;           ///< gpc_controller config
-  std::string allocator;            ///< drive_allocator config
+  std::string trajectory;  ///< trajectory_planner config
+  std::string controller;  ///< gpc_controller config
+  std::string allocator;   ///< drive_allocator config
   PlantComponent plant_component = PlantComponent::kPlantSimulator;
-  std::string plant;                ///< plant config
+  std::string plant;  ///< plant config
   /// The simulated robot (plant_simulator, or the drive emulator standing in): its own robot
   /// file (processes.plant.robot; empty: `robot`) and model error (robot/model_error.hpp).
   /// Only the plant reads them: the controller never does.

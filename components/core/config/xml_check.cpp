@@ -38,10 +38,14 @@ class XmlChecker {
  private:
   [[noreturn]] void fail(const std::string& reason) const {
     std::size_t line = 1;
-    for (std::size_t j = 0; j < i_ && j < s_.size(); ++j) if (s_[j] == '\n') ++line;
-    throw ConfigError(file_ + ": line " + std::to_string(line) + ": not well-formed XML: " + reason);
+    for (std::size_t j = 0; j < i_ && j < s_.size(); ++j)
+      if (s_[j] == '\n') ++line;
+    throw ConfigError(file_ + ": line " + std::to_string(line) +
+                      ": not well-formed XML: " + reason);
   }
-  bool starts(const char* p) const { return s_.compare(i_, std::char_traits<char>::length(p), p) == 0; }
+  bool starts(const char* p) const {
+    return s_.compare(i_, std::char_traits<char>::length(p), p) == 0;
+  }
   void skip_space() {
     while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
   }
@@ -53,7 +57,8 @@ class XmlChecker {
   void comment() {
     i_ += 4;
     const std::size_t at = s_.find("--", i_);
-    if (at == std::string::npos || s_.compare(at, 3, "-->") != 0) fail("a comment is not closed by -->");
+    if (at == std::string::npos || s_.compare(at, 3, "-->") != 0)
+      fail("a comment is not closed by -->");
     i_ = at + 3;
   }
   static bool name_start(char c) {
@@ -97,7 +102,8 @@ class XmlChecker {
         if (i_ >= s_.size() || s_[i_] != '>') fail("the end tag </" + n + " is not closed");
         ++i_;
         if (open.empty() || open.back() != n) {
-          fail("</" + n + "> closes " + (open.empty() ? std::string("nothing") : "<" + open.back() + ">"));
+          fail("</" + n + "> closes " +
+               (open.empty() ? std::string("nothing") : "<" + open.back() + ">"));
         }
         open.pop_back();
         if (open.empty()) return;
@@ -169,8 +175,10 @@ void check_xml_file(const std::string& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw ConfigError(file + ": cannot open the file");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (text.size() > (1u << 22)) throw ConfigError(file + ": more than 4 MiB: not a QoS profiles file");
-  if (text.find(std::string(1, 0)) != std::string::npos) throw ConfigError(file + ": not a text file");
+  if (text.size() > (1u << 22))
+    throw ConfigError(file + ": more than 4 MiB: not a QoS profiles file");
+  if (text.find(std::string(1, 0)) != std::string::npos)
+    throw ConfigError(file + ": not a text file");
   XmlChecker(file, std::move(text)).run();
 }
 

@@ -39,7 +39,9 @@ class AllocationStage {
                         const Eigen::Ref<const Eigen::VectorXd>& controller_input,
                         StageResult& out) noexcept;
   Design design() const { return design_; }
-  int input_size() const { return design_ == Design::kTwoStep ? model_->dof() : model_->arm_count(); }
+  int input_size() const {
+    return design_ == Design::kTwoStep ? model_->dof() : model_->arm_count();
+  }
   const DriveAllocator& allocator() const { return allocator_; }
 
  private:

@@ -10,9 +10,12 @@ const char* to_string(Criterion criterion) {
 }
 const char* to_string(Solver solver) {
   switch (solver) {
-    case Solver::kClassical: return "classical";
-    case Solver::kSquareRootDense: return "square_root_dense";
-    case Solver::kSquareRoot: break;
+    case Solver::kClassical:
+      return "classical";
+    case Solver::kSquareRootDense:
+      return "square_root_dense";
+    case Solver::kSquareRoot:
+      break;
   }
   return "square_root";
 }
@@ -58,8 +61,10 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
     c.gpc.observer.enabled = o.boolean("enabled", c.gpc.observer.enabled);
     c.gpc.observer.gain = o.positive("gain", c.gpc.observer.gain);
     if (c.gpc.observer.gain > 1.0) o.fail("gain", "must be in (0, 1]");
-    c.gpc.observer.velocity_weight = o.non_negative("velocity_weight", c.gpc.observer.velocity_weight);
-    c.gpc.observer.max_disturbance = o.non_negative("max_disturbance", c.gpc.observer.max_disturbance);
+    c.gpc.observer.velocity_weight =
+        o.non_negative("velocity_weight", c.gpc.observer.velocity_weight);
+    c.gpc.observer.max_disturbance =
+        o.non_negative("max_disturbance", c.gpc.observer.max_disturbance);
     o.finish();
   }
   g.finish();
@@ -77,8 +82,10 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
   c.allocation.antibacklash = a.boolean("antibacklash", false);
   c.allocation.prefer_previous = a.choice("preference", {"zero", "previous"}, "zero") == "previous";
   if (c.allocation.prefer_previous) {
-    c.allocation.preload_relaxation = a.positive("preload_relaxation", c.allocation.preload_relaxation);
-    if (c.allocation.preload_relaxation > 1e3) a.fail("preload_relaxation", "must be at most 1000 s");
+    c.allocation.preload_relaxation =
+        a.positive("preload_relaxation", c.allocation.preload_relaxation);
+    if (c.allocation.preload_relaxation > 1e3)
+      a.fail("preload_relaxation", "must be at most 1000 s");
   } else if (a.has("preload_relaxation")) {
     a.fail("preload_relaxation", "only used with preference: previous");
   }

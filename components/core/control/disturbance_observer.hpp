@@ -39,7 +39,8 @@ class DisturbanceObserver {
   /// The model of the sample that ended: A, B, c of (6) and B_F at X^(k-1), the input u(k-1)
   /// applied over it, and X^(k-1). Call after each control step; the next update() uses it.
   void remember(const DiscreteModel& model, const Eigen::Ref<const Eigen::MatrixXd>& B_F,
-                const Eigen::Ref<const Eigen::VectorXd>& X, const Eigen::Ref<const Eigen::VectorXd>& u) noexcept;
+                const Eigen::Ref<const Eigen::VectorXd>& X,
+                const Eigen::Ref<const Eigen::VectorXd>& u) noexcept;
   /// The new measurement X^(k): corrects d^ (nothing before the first remember()). False when
   /// the innovation was not finite (d^ kept).
   bool update(const Eigen::Ref<const Eigen::VectorXd>& X) noexcept;
@@ -62,7 +63,8 @@ class DisturbanceObserver {
   StateVector c_, X_prev_, innovation_, weighted_;
   InputVector u_prev_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof> B_F_, fit_;
-  Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof>> qr_;
+  Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof>>
+      qr_;
   PoseVector d_, delta_;
 };
 

@@ -11,12 +11,18 @@ namespace pgpc {
 
 const char* to_string(AllocationStatus status) {
   switch (status) {
-    case AllocationStatus::kOk: return "ok";
-    case AllocationStatus::kSignInfeasible: return "sign_infeasible";
-    case AllocationStatus::kLimitHit: return "limit_hit";
-    case AllocationStatus::kSingular: return "singular";
-    case AllocationStatus::kNonFinite: return "non_finite";
-    case AllocationStatus::kSkipped: return "skipped";
+    case AllocationStatus::kOk:
+      return "ok";
+    case AllocationStatus::kSignInfeasible:
+      return "sign_infeasible";
+    case AllocationStatus::kLimitHit:
+      return "limit_hit";
+    case AllocationStatus::kSingular:
+      return "singular";
+    case AllocationStatus::kNonFinite:
+      return "non_finite";
+    case AllocationStatus::kSkipped:
+      return "skipped";
   }
   return "unknown";
 }
@@ -50,7 +56,8 @@ void DriveAllocator::configure(const RobotModel& model, const AllocationSettings
     }
   }
   tau_max_.resize(m_);
-  for (int i = 0; i < m_; ++i) tau_max_(i) = model.description().arms[static_cast<std::size_t>(i)].torque_limit;
+  for (int i = 0; i < m_; ++i)
+    tau_max_(i) = model.description().arms[static_cast<std::size_t>(i)].torque_limit;
   lower_limit_ = -tau_max_;
   upper_limit_ = tau_max_;
   lower_sign_ = lower_limit_;
@@ -108,8 +115,9 @@ bool DriveAllocator::factorize(const Eigen::Ref<const Eigen::MatrixXd>& RtT) noe
 }
 
 bool DriveAllocator::solve(const Eigen::Ref<const Eigen::VectorXd>& FM, const DriveVector& lower,
-                           const DriveVector& upper, const Eigen::Ref<const Eigen::VectorXd>& u_pref,
-                           bool rate, DriveVector& u) noexcept {
+                           const DriveVector& upper,
+                           const Eigen::Ref<const Eigen::VectorXd>& u_pref, bool rate,
+                           DriveVector& u) noexcept {
   // v_p = Q1 R1^{-T} FM.
   PoseVector y = FM;
   R1_.transpose().triangularView<Eigen::Lower>().solveInPlace(y);

@@ -45,14 +45,14 @@
 namespace pgpc {
 
 struct AllocationSettings {
-  bool weighted = false;             ///< false: minimum norm, W = I
-  Eigen::VectorXd weights;           ///< w_i > 0 (weighted only)
+  bool weighted = false;    ///< false: minimum norm, W = I
+  Eigen::VectorXd weights;  ///< w_i > 0 (weighted only)
   bool antibacklash = false;
-  Eigen::VectorXd signs;             ///< +1 / -1 per drive (antibacklash only)
-  double tau_min = 0.0;              ///< antibacklash margin [N m]
+  Eigen::VectorXd signs;  ///< +1 / -1 per drive (antibacklash only)
+  double tau_min = 0.0;   ///< antibacklash margin [N m]
   /// Antibacklash: the preload's change per sample and drive [N m]; 0: unbounded.
   double max_preload_step = 0.0;
-  bool prefer_previous = false;      ///< two-step: u_pref = last torques (smooth preload), not 0
+  bool prefer_previous = false;  ///< two-step: u_pref = last torques (smooth preload), not 0
   /// prefer_previous: the time constant [s] of the relaxation toward the minimum-norm preload.
   double preload_relaxation = 0.1;
 };
@@ -72,10 +72,10 @@ enum class AllocationStatus {
 const char* to_string(AllocationStatus status);
 
 struct AllocationResult {
-  DriveVector torque;            ///< u [N m] at the joints
+  DriveVector torque;  ///< u [N m] at the joints
   AllocationStatus status = AllocationStatus::kOk;
-  double fm_scale = 1.0;         ///< alpha: the fraction of FM produced
-  double fm_residual = 0.0;      ///< |R^T T u - FM|
+  double fm_scale = 1.0;     ///< alpha: the fraction of FM produced
+  double fm_residual = 0.0;  ///< |R^T T u - FM|
   /// Antibacklash: bit i set when drive i ended below its margin, sign_i u_i < tau_min
   /// (kSignInfeasible); 0 otherwise.
   std::uint32_t lost_sign = 0;
@@ -108,8 +108,8 @@ class DriveAllocator {
   /// Solves with the given bounds on u (and the rate bound on the preload when `rate`); false
   /// when infeasible.
   bool solve(const Eigen::Ref<const Eigen::VectorXd>& FM, const DriveVector& lower,
-             const DriveVector& upper, const Eigen::Ref<const Eigen::VectorXd>& u_pref,
-             bool rate, DriveVector& u) noexcept;
+             const DriveVector& upper, const Eigen::Ref<const Eigen::VectorXd>& u_pref, bool rate,
+             DriveVector& u) noexcept;
   /// The margin bounds sign_i u_i >= margin (within the limits) into lower/upper.
   void margin_bounds(double margin, DriveVector& lower, DriveVector& upper) const noexcept;
   /// The kOk or kSignInfeasible allocation; false when the limits cannot carry FM.

@@ -64,7 +64,8 @@ std::string FollowingErrorMonitor::describe() const {
                 "for %.3f s: the path is lost",
                 static_cast<unsigned long long>(fault_sample_),
                 static_cast<double>(fault_sample_) * Ts_, position ? "position" : "orientation",
-                position ? fault_position_ * 1e3 : fault_orientation_ * 1e3, position ? "mm" : "mrad",
+                position ? fault_position_ * 1e3 : fault_orientation_ * 1e3,
+                position ? "mm" : "mrad",
                 position ? position_window_ * 1e3 : orientation_window_ * 1e3,
                 position ? "mm" : "mrad", static_cast<double>(samples_needed_) * Ts_);
   return text;

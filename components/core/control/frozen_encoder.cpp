@@ -22,7 +22,8 @@ void FrozenEncoderMonitor::configure(const RobotModel& model, const SupervisionC
   step_.resize(m_);
   for (int i = 0; i < m_; ++i) {
     const ArmDescription& arm = model.description().arms[static_cast<std::size_t>(i)];
-    step_(i) = arm.encoder_counts > 0 ? kTwoPi / (arm.encoder_counts * arm.gear_ratio) : kUnknownStep;
+    step_(i) =
+        arm.encoder_counts > 0 ? kTwoPi / (arm.encoder_counts * arm.gear_ratio) : kUnknownStep;
   }
   last_q1_.setZero(m_);
   moved_.setZero(m_);

@@ -65,7 +65,8 @@ class Linearizer {
                             DiscreteModel& out) noexcept;
 
   /// F(X, u) of the header comment; false when x is unreachable or singular.
-  bool dynamics(const Eigen::Ref<const Eigen::VectorXd>& X, const Eigen::Ref<const Eigen::VectorXd>& u,
+  bool dynamics(const Eigen::Ref<const Eigen::VectorXd>& X,
+                const Eigen::Ref<const Eigen::VectorXd>& u,
                 Eigen::Ref<Eigen::VectorXd> dX) noexcept;
 
   /// Terms of (2) at the last point dynamics() succeeded on.
@@ -83,9 +84,8 @@ class Linearizer {
 
 /// exp(E) for a small dense matrix (scaling and squaring with a Taylor series); used for the
 /// ZOH discretisation. E and out have the same size, at most (2n + n_u + 1) square.
-using AugmentedMatrix =
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState + kMaxInput + 1,
-                  kMaxState + kMaxInput + 1>;
+using AugmentedMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0,
+                                      kMaxState + kMaxInput + 1, kMaxState + kMaxInput + 1>;
 void matrix_exponential(const AugmentedMatrix& E, AugmentedMatrix& out) noexcept;
 
 }  // namespace pgpc

@@ -8,14 +8,22 @@ namespace pgpc {
 
 const char* to_string(ControllerStatus status) {
   switch (status) {
-    case ControllerStatus::kOk: return "ok";
-    case ControllerStatus::kPseudoInverse: return "pseudo_inverse";
-    case ControllerStatus::kEstimateFailed: return "estimate_failed";
-    case ControllerStatus::kLinearizeFailed: return "linearize_failed";
-    case ControllerStatus::kSolverFailed: return "solver_failed";
-    case ControllerStatus::kBadInput: return "bad_input";
-    case ControllerStatus::kFollowingError: return "following_error";
-    case ControllerStatus::kEncoderFrozen: return "encoder_frozen";
+    case ControllerStatus::kOk:
+      return "ok";
+    case ControllerStatus::kPseudoInverse:
+      return "pseudo_inverse";
+    case ControllerStatus::kEstimateFailed:
+      return "estimate_failed";
+    case ControllerStatus::kLinearizeFailed:
+      return "linearize_failed";
+    case ControllerStatus::kSolverFailed:
+      return "solver_failed";
+    case ControllerStatus::kBadInput:
+      return "bad_input";
+    case ControllerStatus::kFollowingError:
+      return "following_error";
+    case ControllerStatus::kEncoderFrozen:
+      return "encoder_frozen";
   }
   return "unknown";
 }
@@ -69,8 +77,8 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   out.disturbance.setZero(n);
   const bool velocities = settings_.law.velocity_weight > 0.0;
   if (q1.size() != model_->arm_count() || dq1.size() != model_->arm_count() ||
-      w.size() != settings_.law.horizon * n || !q1.allFinite() || !dq1.allFinite() || !w.allFinite() ||
-      (velocities && (wv.size() != w.size() || !wv.allFinite()))) {
+      w.size() != settings_.law.horizon * n || !q1.allFinite() || !dq1.allFinite() ||
+      !w.allFinite() || (velocities && (wv.size() != w.size() || !wv.allFinite()))) {
     observer_.forget();
     return out.status = ControllerStatus::kBadInput;
   }

@@ -36,17 +36,17 @@ struct ControllerSettings {
   Criterion criterion = Criterion::kPaper;
   double velocity_samples = 0.2;  ///< tracking: q_v = (velocity_samples Ts)^2
   ObserverSettings observer{false};
-  double fd_step = 1e-6;               ///< step of the central-difference check (tests only)
-  double estimate_tolerance = 1e-3;    ///< FK residual bound [m]
+  double fd_step = 1e-6;             ///< step of the central-difference check (tests only)
+  double estimate_tolerance = 1e-3;  ///< FK residual bound [m]
 };
 
 enum class ControllerStatus {
   kOk,
-  kPseudoInverse,      ///< solved, with the pseudo-inverse (lambda = 0)
-  kEstimateFailed,     ///< the drive measurements did not give a pose
-  kLinearizeFailed,    ///< the estimate is unreachable or singular for the model
-  kSolverFailed,       ///< non-finite problem or factorisation failure
-  kBadInput,           ///< wrong size or non-finite measurement or window
+  kPseudoInverse,    ///< solved, with the pseudo-inverse (lambda = 0)
+  kEstimateFailed,   ///< the drive measurements did not give a pose
+  kLinearizeFailed,  ///< the estimate is unreachable or singular for the model
+  kSolverFailed,     ///< non-finite problem or factorisation failure
+  kBadInput,         ///< wrong size or non-finite measurement or window
   /// Set by the loop, not by step(): the following-error supervision faulted the run
   /// (control/following_error.hpp); u is zero from then on (the safe state).
   kFollowingError,
@@ -79,7 +79,8 @@ class PathController {
   ControllerStatus step(const Eigen::Ref<const Eigen::VectorXd>& q1,
                         const Eigen::Ref<const Eigen::VectorXd>& dq1,
                         const Eigen::Ref<const Eigen::VectorXd>& w,
-                        const Eigen::Ref<const Eigen::VectorXd>& wv, ControllerOutput& out) noexcept;
+                        const Eigen::Ref<const Eigen::VectorXd>& wv,
+                        ControllerOutput& out) noexcept;
 
   int input_size() const { return linearizer_.input_size(); }
   int horizon() const { return settings_.law.horizon; }

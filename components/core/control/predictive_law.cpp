@@ -207,7 +207,8 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
   if (settings.horizon < 1) throw std::invalid_argument("horizon must be >= 1");
   if (!(settings.lambda >= 0.0)) throw std::invalid_argument("lambda must be >= 0");
   if (!(settings.smoothing >= 0.0)) throw std::invalid_argument("smoothing must be >= 0");
-  if (!(settings.velocity_weight >= 0.0)) throw std::invalid_argument("velocity_weight must be >= 0");
+  if (!(settings.velocity_weight >= 0.0))
+    throw std::invalid_argument("velocity_weight must be >= 0");
   s_ = settings;
   nu_ = inputs;
   ny_ = settings.horizon * outputs;
@@ -232,8 +233,8 @@ void PredictiveLaw::configure(const LawSettings& settings, int outputs, int inpu
   nx_ = 2 * outputs;
   np_ = s_.smoothing > 0.0 ? inputs : 0;
   nw_ = nx_ + np_ + 1;
-  stage_rows_ = nw_ + (s_.lambda > 0.0 ? inputs : 0) + np_ +
-                (s_.velocity_weight > 0.0 ? 2 : 1) * outputs;
+  stage_rows_ =
+      nw_ + (s_.lambda > 0.0 ? inputs : 0) + np_ + (s_.velocity_weight > 0.0 ? 2 : 1) * outputs;
   stage_rows_ = std::max(stage_rows_, inputs + nw_);
   stage_.setZero(stage_rows_, inputs + nw_);
   // The fixed-size stage QR for the laboratory robots' geometries (n = 3; two-step n_u = 3 or
@@ -272,14 +273,18 @@ LawStatus PredictiveLaw::solve(const Prediction& p, const Eigen::Ref<const Eigen
                                const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
   switch (s_.solver) {
-    case Solver::kClassical: return solve_classical(p, w, wv, u_prev, u_all, sqrt_J);
-    case Solver::kSquareRootDense: return solve_square_root_dense(p, w, wv, u_prev, u_all, sqrt_J);
-    case Solver::kSquareRoot: break;
+    case Solver::kClassical:
+      return solve_classical(p, w, wv, u_prev, u_all, sqrt_J);
+    case Solver::kSquareRootDense:
+      return solve_square_root_dense(p, w, wv, u_prev, u_all, sqrt_J);
+    case Solver::kSquareRoot:
+      break;
   }
   return solve_square_root_structured(p, w, wv, u_prev, u_all, sqrt_J);
 }
 
-double PredictiveLaw::criterion_root(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+double PredictiveLaw::criterion_root(const Prediction& p,
+                                     const Eigen::Ref<const Eigen::VectorXd>& w,
                                      const Eigen::Ref<const Eigen::VectorXd>& wv,
                                      const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                                      const Eigen::Ref<const Eigen::VectorXd>& u_all) noexcept {
@@ -303,10 +308,12 @@ double PredictiveLaw::criterion_root(const Prediction& p, const Eigen::Ref<const
   return std::sqrt(J);
 }
 
-LawStatus PredictiveLaw::solve_classical(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
+LawStatus PredictiveLaw::solve_classical(const Prediction& p,
+                                         const Eigen::Ref<const Eigen::VectorXd>& w,
                                          const Eigen::Ref<const Eigen::VectorXd>& wv,
                                          const Eigen::Ref<const Eigen::VectorXd>& u_prev,
-                                         Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept {
+                                         Eigen::Ref<Eigen::VectorXd> u_all,
+                                         double& sqrt_J) noexcept {
   if (!p.condensed()) {
     u_all.setZero();
     sqrt_J = std::numeric_limits<double>::quiet_NaN();
@@ -369,7 +376,8 @@ LawStatus PredictiveLaw::pseudo_inverse_solve(Eigen::Ref<Eigen::VectorXd> u_all)
   const auto& ev = eig_.eigenvalues();
   const double cut = s_.pinv_tolerance * ev.cwiseAbs().maxCoeff();
   eig_tmp_.noalias() = eig_.eigenvectors().transpose() * rhs_;
-  for (Eigen::Index i = 0; i < ev.size(); ++i) eig_tmp_(i) = ev(i) > cut ? eig_tmp_(i) / ev(i) : 0.0;
+  for (Eigen::Index i = 0; i < ev.size(); ++i)
+    eig_tmp_(i) = ev(i) > cut ? eig_tmp_(i) / ev(i) : 0.0;
   u_all.noalias() = eig_.eigenvectors() * eig_tmp_;
   return LawStatus::kPseudoInverse;
 }
@@ -445,7 +453,8 @@ LawStatus PredictiveLaw::solve_square_root_dense(const Prediction& p,
   for (int j = 0; j < cols; ++j) {
     if (!(std::abs(stacked_(j, j)) > cut)) {
       cod_.setThreshold(std::sqrt(s_.pinv_tolerance));
-      cod_.compute(stacked_.topLeftCorner(cols, cols).triangularView<Eigen::Upper>().toDenseMatrix());
+      cod_.compute(
+          stacked_.topLeftCorner(cols, cols).triangularView<Eigen::Upper>().toDenseMatrix());
       u_all = cod_.solve(stacked_.col(cols).head(cols));
       if (!u_all.allFinite()) {
         u_all.setZero();

@@ -78,16 +78,17 @@ namespace pgpc {
 enum class Solver {
   kClassical,        ///< (11), the normal equations with Cholesky (`classical`)
   kSquareRoot,       ///< (13)-(16) by the structured recursion over the stages (`square_root`)
-  kSquareRootDense,  ///< (13)-(16) by a dense QR of the stacked condensed system (`square_root_dense`)
+  kSquareRootDense,  ///< (13)-(16) by a dense QR of the stacked condensed system
+                     ///< (`square_root_dense`)
 };
 
 /// The problem over the horizon: the model form (A, B, d from X0; the structured law reads it)
 /// and the condensed form (7)-(8) (f, G; the dense laws read it), which is sized only when asked
 /// for (it costs O(N^2) to fill).
 struct Prediction {
-  int horizon = 0;     ///< N
-  int outputs = 0;     ///< n (the pose x = C X = X.head(n); its velocity X.tail(n))
-  StateMatrix A;       ///< X(k+1) = A X + B u + d, constant over the horizon (6)
+  int horizon = 0;  ///< N
+  int outputs = 0;  ///< n (the pose x = C X = X.head(n); its velocity X.tail(n))
+  StateMatrix A;    ///< X(k+1) = A X + B u + d, constant over the horizon (6)
   StateInputMatrix B;
   StateVector d;
   StateVector X0;      ///< X(k)
@@ -119,10 +120,10 @@ enum class LawStatus {
 
 struct LawSettings {
   Solver solver = Solver::kSquareRoot;
-  int horizon = 10;         ///< N
-  double lambda = 1e-12;    ///< weight of |u|^2 in (9)
-  double smoothing = 0.0;   ///< mu, weight of |du|^2
-  double velocity_weight = 0.0;  ///< q_v [s^2], weight of |v^ - w'|^2 (0: the paper's (9))
+  int horizon = 10;               ///< N
+  double lambda = 1e-12;          ///< weight of |u|^2 in (9)
+  double smoothing = 0.0;         ///< mu, weight of |du|^2
+  double velocity_weight = 0.0;   ///< q_v [s^2], weight of |v^ - w'|^2 (0: the paper's (9))
   double pinv_tolerance = 1e-13;  ///< relative eigenvalue cut-off of the pseudo-inverse
 };
 
@@ -137,8 +138,8 @@ class PredictiveLaw {
   /// with velocity_weight > 0). u_prev is u(k-1) for the smoothing term. No heap allocation.
   LawStatus solve(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
                   const Eigen::Ref<const Eigen::VectorXd>& wv,
-                  const Eigen::Ref<const Eigen::VectorXd>& u_prev, Eigen::Ref<Eigen::VectorXd> u_all,
-                  double& sqrt_J) noexcept;
+                  const Eigen::Ref<const Eigen::VectorXd>& u_prev,
+                  Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept;
   /// The three forms, callable directly (the equivalence tests compare them on one problem). The
   /// dense ones need the condensed form (kFailed without it).
   LawStatus solve_classical(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
@@ -155,11 +156,12 @@ class PredictiveLaw {
                                          const Eigen::Ref<const Eigen::VectorXd>& w,
                                          const Eigen::Ref<const Eigen::VectorXd>& wv,
                                          const Eigen::Ref<const Eigen::VectorXd>& u_prev,
-                                         Eigen::Ref<Eigen::VectorXd> u_all, double& sqrt_J) noexcept;
+                                         Eigen::Ref<Eigen::VectorXd> u_all,
+                                         double& sqrt_J) noexcept;
 
   /// sqrt(J) of (9) for a given input sequence, evaluated directly (no factorisation).
   double criterion_root(const Prediction& p, const Eigen::Ref<const Eigen::VectorXd>& w,
-                  const Eigen::Ref<const Eigen::VectorXd>& wv,
+                        const Eigen::Ref<const Eigen::VectorXd>& wv,
                         const Eigen::Ref<const Eigen::VectorXd>& u_prev,
                         const Eigen::Ref<const Eigen::VectorXd>& u_all) noexcept;
 
@@ -170,7 +172,7 @@ class PredictiveLaw {
   LawStatus pseudo_inverse_solve(Eigen::Ref<Eigen::VectorXd> u_all) noexcept;
 
   LawSettings s_;
-  int ny_ = 0;  ///< N n
+  int ny_ = 0;      ///< N n
   int nu_all_ = 0;  ///< N n_u
   int nu_ = 0;
   // Classical workspace.
@@ -189,20 +191,20 @@ class PredictiveLaw {
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod_;
   // Structured workspace (sizes of the header comment): the stage matrix, triangularised in
   // place; the cost-to-go factor S_{j+1}; [R_uu,j R_uz,j] of every stage; z_j.
-  int nx_ = 0;     ///< n_x = 2n
-  int np_ = 0;     ///< n_u with smoothing (u_{j-1} in z), else 0
-  int nw_ = 0;     ///< n_x + n_p + 1
+  int nx_ = 0;  ///< n_x = 2n
+  int np_ = 0;  ///< n_u with smoothing (u_{j-1} in z), else 0
+  int nw_ = 0;  ///< n_x + n_p + 1
   int stage_rows_ = 0;
-  Eigen::MatrixXd stage_;   ///< stage_rows_ x (n_u + n_w)
+  Eigen::MatrixXd stage_;       ///< stage_rows_ x (n_u + n_w)
   Eigen::MatrixXd cost_to_go_;  ///< S, n_w x n_w upper triangular
-  Eigen::MatrixXd gains_;   ///< n_u x N (n_u + n_w): [R_uu,j R_uz,j] at columns j (n_u + n_w)
-  Eigen::VectorXd z_;       ///< n_w
-  Eigen::VectorXd x_next_;  ///< n_x
+  Eigen::MatrixXd gains_;       ///< n_u x N (n_u + n_w): [R_uu,j R_uz,j] at columns j (n_u + n_w)
+  Eigen::VectorXd z_;           ///< n_w
+  Eigen::VectorXd x_next_;      ///< n_x
   /// The stage QR with its sizes fixed at compile time, where configure() found one for them.
   void (*fixed_stage_)(double* stage, bool first_stage) noexcept = nullptr;
   void (*fixed_products_)(const double* S, Eigen::Index ls, const double* BA, double* stage,
                           Eigen::Index ld, bool first_stage) noexcept = nullptr;
-  Eigen::MatrixXd model_;   ///< [B A], n_x x (n_u + n_x)
+  Eigen::MatrixXd model_;  ///< [B A], n_x x (n_u + n_x)
 };
 
 }  // namespace pgpc

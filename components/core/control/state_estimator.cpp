@@ -8,10 +8,14 @@ namespace pgpc {
 
 const char* to_string(EstimateStatus status) {
   switch (status) {
-    case EstimateStatus::kOk: return "ok";
-    case EstimateStatus::kNotConverged: return "not_converged";
-    case EstimateStatus::kInconsistent: return "inconsistent";
-    case EstimateStatus::kSingular: return "singular";
+    case EstimateStatus::kOk:
+      return "ok";
+    case EstimateStatus::kNotConverged:
+      return "not_converged";
+    case EstimateStatus::kInconsistent:
+      return "inconsistent";
+    case EstimateStatus::kSingular:
+      return "singular";
   }
   return "unknown";
 }

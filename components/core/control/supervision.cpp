@@ -10,7 +10,8 @@ void LoopSupervision::configure(const RobotModel& model, const SupervisionConfig
   faulted_now_ = false;
 }
 
-ControllerStatus LoopSupervision::check(std::uint64_t k, const Eigen::Ref<const Eigen::VectorXd>& q1,
+ControllerStatus LoopSupervision::check(std::uint64_t k,
+                                        const Eigen::Ref<const Eigen::VectorXd>& q1,
                                         const PathController& controller,
                                         const Eigen::Ref<const Eigen::VectorXd>& reference,
                                         ControllerStatus status, ControllerOutput& out) noexcept {

@@ -19,10 +19,10 @@ namespace pgpc {
 
 struct PoseCheck {
   bool ok = true;
-  std::string reason;        ///< empty when ok, else the first failed check, in words
-  double leg = 1.0;          ///< min_i |sin(q2_i - q1_i)| (1 when unreachable)
-  int leg_arm = 0;           ///< the arm of that minimum, as arms[i] in the robot file
-  double actuation = 1.0;    ///< inverse condition number of R_q1 diag(L, L, 1)
+  std::string reason;      ///< empty when ok, else the first failed check, in words
+  double leg = 1.0;        ///< min_i |sin(q2_i - q1_i)| (1 when unreachable)
+  int leg_arm = 0;         ///< the arm of that minimum, as arms[i] in the robot file
+  double actuation = 1.0;  ///< inverse condition number of R_q1 diag(L, L, 1)
 };
 
 /// Checks x (dof entries) in the order above; the measures are filled as far as they were

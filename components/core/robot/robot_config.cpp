@@ -12,9 +12,11 @@ namespace {
 
 /// Function-local, so a robot loaded during another file's static initialisation works.
 const std::vector<std::string>& arm_keys() {
-  static const std::vector<std::string> keys = {
-      "base", "attachment", "l1", "l2", "m1", "m2", "r1", "r2", "I1", "I2",
-      "elbow", "rotor_inertia", "gear_ratio", "torque_limit", "encoder_counts"};
+  static const std::vector<std::string> keys = {"base",       "attachment",   "l1",
+                                                "l2",         "m1",           "m2",
+                                                "r1",         "r2",           "I1",
+                                                "I2",         "elbow",        "rotor_inertia",
+                                                "gear_ratio", "torque_limit", "encoder_counts"};
   return keys;
 }
 
@@ -32,11 +34,12 @@ ArmDescription read_arm(const ConfigNode& a, PlatformKind kind) {
   ArmDescription arm;
   const Eigen::VectorXd base = a.vector("base", 2);
   arm.p_WA = base;
-  arm.p_PC = kind == PlatformKind::kRigid ? Eigen::Vector2d(a.vector("attachment", 2))
-                                          : Eigen::Vector2d(a.vector("attachment", 2,
-                                                                     Eigen::Vector2d::Zero()));
+  arm.p_PC = kind == PlatformKind::kRigid
+                 ? Eigen::Vector2d(a.vector("attachment", 2))
+                 : Eigen::Vector2d(a.vector("attachment", 2, Eigen::Vector2d::Zero()));
   if (kind == PlatformKind::kPoint && arm.p_PC.norm() != 0.0) {
-    a.fail("attachment", "a point platform has all attachments at the point; omit it or use [0, 0]");
+    a.fail("attachment",
+           "a point platform has all attachments at the point; omit it or use [0, 0]");
   }
   arm.l1 = a.positive("l1");
   arm.l2 = a.positive("l2");
@@ -73,8 +76,9 @@ RobotDescription load_robot_description(const std::string& file) {
   const std::string kind = platform.choice("kind", {"point", "rigid"}, "rigid");
   d.platform.kind = kind == "point" ? PlatformKind::kPoint : PlatformKind::kRigid;
   d.platform.mass = platform.positive("mass");
-  d.platform.inertia = d.platform.kind == PlatformKind::kRigid ? platform.positive("inertia")
-                                                               : platform.non_negative("inertia", 0.0);
+  d.platform.inertia = d.platform.kind == PlatformKind::kRigid
+                           ? platform.positive("inertia")
+                           : platform.non_negative("inertia", 0.0);
   platform.finish();
 
   const int n = d.dof();

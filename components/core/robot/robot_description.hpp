@@ -26,10 +26,10 @@ enum class PlatformKind { kPoint, kRigid };
 
 struct ArmDescription {
   Eigen::Vector2d p_WA = Eigen::Vector2d::Zero();  ///< base joint position [m]
-  double l1 = 0.0;             ///< proximal link length A->B [m]
-  double l2 = 0.0;             ///< distal link length B->C [m]
-  double m1 = 0.0;             ///< proximal link mass [kg]
-  double m2 = 0.0;             ///< distal link mass [kg]
+  double l1 = 0.0;                                 ///< proximal link length A->B [m]
+  double l2 = 0.0;                                 ///< distal link length B->C [m]
+  double m1 = 0.0;                                 ///< proximal link mass [kg]
+  double m2 = 0.0;                                 ///< distal link mass [kg]
   double r1 = 0.0;             ///< proximal centre of mass, distance from A along the link [m]
   double r2 = 0.0;             ///< distal centre of mass, distance from B along the link [m]
   double I1 = 0.0;             ///< proximal inertia about its centre of mass [kg m^2]

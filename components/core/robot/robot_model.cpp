@@ -153,8 +153,8 @@ void RobotModel::constraint_rate_product(const Eigen::Ref<const Eigen::VectorXd>
   for (int i = 0; i < m_; ++i) {
     const ArmDescription& a = d_.arms[static_cast<std::size_t>(i)];
     const double dq1 = ds(q1_index(i)), dq2 = ds(q2_index(i));
-    Eigen::Vector2d v = -a.l1 * dq1 * dq1 * unit(s(q1_index(i))) -
-                        a.l2 * dq2 * dq2 * unit(s(q2_index(i)));
+    Eigen::Vector2d v =
+        -a.l1 * dq1 * dq1 * unit(s(q1_index(i))) - a.l2 * dq2 * dq2 * unit(s(q2_index(i)));
     if (n_ == 3) v += ds(2) * ds(2) * rotate(s(2), a.p_PC);
     out.segment<2>(2 * i) = v;
   }
@@ -321,8 +321,9 @@ void RobotModel::null_space_basis_rate(const Eigen::Ref<const Eigen::VectorXd>& 
   }
 }
 
-SingularityMeasure RobotModel::singularity(const Eigen::Ref<const Eigen::VectorXd>& s,
-                                           const Eigen::Ref<const Eigen::MatrixXd>& R) const noexcept {
+SingularityMeasure RobotModel::singularity(
+    const Eigen::Ref<const Eigen::VectorXd>& s,
+    const Eigen::Ref<const Eigen::MatrixXd>& R) const noexcept {
   SingularityMeasure out;
   out.leg = 1.0;
   for (int i = 0; i < m_; ++i) {

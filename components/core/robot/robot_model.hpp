@@ -14,8 +14,8 @@
 
 #include <array>
 
-#include <Eigen/Core>
 #include <Eigen/Cholesky>
+#include <Eigen/Core>
 
 #include "robot/robot_description.hpp"
 
@@ -35,8 +35,7 @@ using NullSpaceBasis =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCoordinates, kMaxDof>;
 /// R_q1 (arms x DOF): q1' = R_q1 x' (4); its transpose is R^T T.
 using DriveJacobian = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxArms, kMaxDof>;
-using ActuationMatrix =
-    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxArms>;
+using ActuationMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDof, kMaxArms>;
 using MassMatrix =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCoordinates, kMaxCoordinates>;
 using ConstraintJacobian =
@@ -112,7 +111,8 @@ class RobotModel {
 
   /// Inverse kinematics q1(x), q2(x) on each arm's configured elbow branch.
   /// Returns false (outputs unspecified) when a leg cannot reach its attachment point.
-  bool inverse_kinematics(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> q1,
+  bool inverse_kinematics(const Eigen::Ref<const Eigen::VectorXd>& x,
+                          Eigen::Ref<Eigen::VectorXd> q1,
                           Eigen::Ref<Eigen::VectorXd> q2) const noexcept;
   /// s = [x, q1(x), q2(x)]; false when unreachable.
   bool physical_coordinates(const Eigen::Ref<const Eigen::VectorXd>& x,
@@ -122,8 +122,8 @@ class RobotModel {
   /// sum_i (|p_WC_i(x) - p_WB_i(q1_i)| - l2_i)^2 by Gauss-Newton from x (in/out).
   /// Redundant drives make this a least-squares fit. Returns the residual norm [m] (NaN when
   /// it did not converge in max_iterations).
-  double forward_kinematics(const Eigen::Ref<const Eigen::VectorXd>& q1, Eigen::Ref<Eigen::VectorXd> x,
-                            int max_iterations = 20) const noexcept;
+  double forward_kinematics(const Eigen::Ref<const Eigen::VectorXd>& q1,
+                            Eigen::Ref<Eigen::VectorXd> x, int max_iterations = 20) const noexcept;
 
   /// f(s) (2m).
   void constraints(const Eigen::Ref<const Eigen::VectorXd>& s,
@@ -140,7 +140,8 @@ class RobotModel {
   void mass_matrix(const Eigen::Ref<const Eigen::VectorXd>& s,
                    Eigen::Ref<Eigen::MatrixXd> M) const noexcept;
   /// g(s, s') of (1): gravity minus the centrifugal terms of the distal links.
-  void right_side(const Eigen::Ref<const Eigen::VectorXd>& s, const Eigen::Ref<const Eigen::VectorXd>& ds,
+  void right_side(const Eigen::Ref<const Eigen::VectorXd>& s,
+                  const Eigen::Ref<const Eigen::VectorXd>& ds,
                   Eigen::Ref<Eigen::VectorXd> g) const noexcept;
   /// Every term of (1) above in its block structure: the numbers of mass_matrix(), right_side(),
   /// constraints(), constraint_jacobian() and constraint_rate_product() to rounding, without the
@@ -170,13 +171,15 @@ class RobotModel {
   SingularityMeasure singularity(const Eigen::Ref<const Eigen::VectorXd>& s,
                                  const Eigen::Ref<const Eigen::MatrixXd>& R) const noexcept;
   /// Convenience: inverse kinematics, R and the measure at pose x; false when unreachable.
-  bool singularity_at(const Eigen::Ref<const Eigen::VectorXd>& x, SingularityMeasure& out) const noexcept;
+  bool singularity_at(const Eigen::Ref<const Eigen::VectorXd>& x,
+                      SingularityMeasure& out) const noexcept;
 
   /// Sizes every member of a ReducedTerms for this robot (allocation-free: fixed capacity).
   void resize(ReducedTerms& terms) const;
   /// Evaluates every term of (2) at (x, x'); false when x is unreachable or singular.
   bool reduced_terms(const Eigen::Ref<const Eigen::VectorXd>& x,
-                     const Eigen::Ref<const Eigen::VectorXd>& dx, ReducedTerms& terms) const noexcept;
+                     const Eigen::Ref<const Eigen::VectorXd>& dx,
+                     ReducedTerms& terms) const noexcept;
   /// x'' from (2) for generalized force FM = R^T T u (n), after reduced_terms():
   /// x'' = (R^T M R)^{-1} (R^T g - R^T M R' x' + FM).
   void reduced_acceleration(const ReducedTerms& terms, const Eigen::Ref<const Eigen::VectorXd>& FM,

@@ -91,8 +91,9 @@ PlantConfig load_plant_config(const std::string& file) {
 
 void validate_plant_config(const PlantConfig& c) {
   if (c.substeps < 1 || c.substeps > kMaxSubsteps) {
-    reject(c, "substeps", "must be in [1, " + std::to_string(kMaxSubsteps) + "], got " +
-                              std::to_string(c.substeps));
+    reject(
+        c, "substeps",
+        "must be in [1, " + std::to_string(kMaxSubsteps) + "], got " + std::to_string(c.substeps));
   }
   const ConstraintStabilisation& k = c.constraint;
   require_non_negative(c, "constraint.baumgarte_rate", k.baumgarte_rate);

@@ -38,8 +38,8 @@ struct DriveEffects {
   bool rotor_inertia = true;
   /// Friction tau_f(v) = b v + c tanh(v / v_eps) acts on the motor velocity: theta' in the
   /// two-mass model, q1' with a rigid gear.
-  double viscous_friction = 0.0;  ///< b [N m s/rad]: tau_f = b v
-  double coulomb_friction = 0.0;  ///< c [N m]: tau_f = c tanh(v / v_eps), smooth Coulomb
+  double viscous_friction = 0.0;   ///< b [N m s/rad]: tau_f = b v
+  double coulomb_friction = 0.0;   ///< c [N m]: tau_f = c tanh(v / v_eps), smooth Coulomb
   double coulomb_velocity = 1e-2;  ///< v_eps [rad/s]: width of the tanh
   /// Gear stiffness k [N m/rad]. 0: rigid gear (motor and joint one body). > 0: two-mass model,
   /// the motor angle theta (at the joint, motor angle / ratio) is an extra state and

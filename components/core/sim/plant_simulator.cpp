@@ -54,7 +54,8 @@ double fastest_plant_mode(const RobotModel& model, const PlantConfig& config) {
   double rate = config.constraint.baumgarte_rate;
   if (config.profile != PlantProfile::kWithDrives) return rate;
   const DriveEffects& d = config.drives;
-  const double slope = d.viscous_friction + d.coulomb_friction / d.coulomb_velocity;  // max dtau_f/dv
+  const double slope =
+      d.viscous_friction + d.coulomb_friction / d.coulomb_velocity;  // max dtau_f/dv
   // M(q1_i, q1_i) does not depend on s (the link inertia about A).
   CoordinateVector s = CoordinateVector::Zero(model.coordinate_count());
   MassMatrix M(model.coordinate_count(), model.coordinate_count());
@@ -452,7 +453,8 @@ double PlantSimulator::gaussian() noexcept {
   return r * std::cos(kTwoPi * u2);
 }
 
-void PlantSimulator::measure(Eigen::Ref<Eigen::VectorXd> q1, Eigen::Ref<Eigen::VectorXd> dq1) noexcept {
+void PlantSimulator::measure(Eigen::Ref<Eigen::VectorXd> q1,
+                             Eigen::Ref<Eigen::VectorXd> dq1) noexcept {
   assert(configured() && q1.size() == m_ && dq1.size() == m_);
   q1 = motor_angles();
   dq1 = motor_velocities();

@@ -115,8 +115,8 @@ void ensure_security_files(const std::string& dir) {
   if (made.count(dir) != 0) return;
   if (dir.empty()) throw std::runtime_error("ensure_security_files: no security.dir");
   // The script locks DIR itself (flock): tests of several processes may run it at once.
-  const std::string command = "'" + source_path("deploy/security/make_security") + "' '" + dir +
-                              "' >/dev/null 2>&1";
+  const std::string command =
+      "'" + source_path("deploy/security/make_security") + "' '" + dir + "' >/dev/null 2>&1";
   if (std::system(command.c_str()) != 0) {
     throw std::runtime_error("deploy/security/make_security " + dir + " failed (see " + dir +
                              "/openssl.log)");

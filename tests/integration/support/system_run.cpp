@@ -49,7 +49,8 @@ std::unique_ptr<ChildProcess> start_launcher(const LaunchOptions& o, const std::
                                    std::to_string(o.domain),
                                    "--timeout",
                                    std::to_string(o.launcher_timeout_s),
-                                   "--no-progress", "--no-plots"};
+                                   "--no-progress",
+                                   "--no-plots"};
   argv.insert(argv.end(), o.extra_args.begin(), o.extra_args.end());
   return std::make_unique<ChildProcess>(argv, log_file, log_file);
 }
