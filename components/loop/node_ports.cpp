@@ -31,20 +31,11 @@ LoopPorts::Wait NodePorts::wait_command(std::int64_t timeout_ns) {
 }
 
 bool NodePorts::take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque, bool& skipped) {
-  // The reader keeps every unread command (profiles.xml). The first valid one for k is applied;
-  // another for k, in this call or a later one, is dropped and counted, so nothing that comes
-  // after the genuine command displaces it.
   while (commands_.take(command_) == dds::TakeResult::kSample) {
     if (!node::accept_command(node_, command_.sample(), command_.torque(), k, m_, stale_,
                               invalid_)) {
       continue;
     }
-    if (applied_ && *applied_ == k) {
-      node_.drop("DriveCommand %llu: a second one for the sample (the first is applied)",
-                 static_cast<unsigned long long>(k));
-      continue;
-    }
-    applied_ = k;
     torque = node::as_vector(command_.torque());
     skipped = command_.allocation_status() == kAllocationSkipped;
     return true;

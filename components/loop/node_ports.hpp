@@ -4,7 +4,6 @@
 // commands), FAULT and the deadline-miss counter on pgpc/status, and the loop's statistics in
 // the node's stats file.
 
-#include <optional>
 #include <string>
 
 #include "dds/node.hpp"
@@ -37,7 +36,6 @@ class NodePorts final : public LoopPorts {
   DriveState state_ = dds::make_sample<DriveState>();
   DriveCommand command_ = dds::make_sample<DriveCommand>();
   std::uint64_t stale_ = 0, invalid_ = 0;
-  std::optional<std::uint64_t> applied_;  ///< the sample whose command was applied last
   std::string first_fault_;
 };
 

@@ -61,8 +61,8 @@ class LoopPorts : public FaultSink {
   virtual Wait wait_command(std::int64_t timeout_ns) = 0;
   /// Takes the next waiting command that is valid for sample k: m torques into `torque`,
   /// `skipped` = it carries no usable control. Invalid and stale ones are dropped and counted
-  /// by the port, and so is any after the first valid one for k (nothing displaces the
-  /// genuine command). False when none is left.
+  /// by the port. False when none is left. The loop takes only the first valid one for k, so
+  /// nothing that comes after the genuine command displaces it (take_commands).
   virtual bool take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque, bool& skipped) = 0;
   virtual void deadline_miss() noexcept = 0;
 };
