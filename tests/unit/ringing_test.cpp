@@ -232,5 +232,48 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   EXPECT_TRUE(noisy.result.summary.passed) << noisy.result.summary.verdict;
 }
 
+/// The default controller with antibacklash (tau_min 0.5 N m, alternating signs) and the
+/// observer entry `observer` (the text after `observer: `).
+std::string default_with_antibacklash(const std::string& name, const std::string& observer) {
+  const std::string file = ::testing::TempDir() + "default_ab_" + name + ".yaml";
+  std::ifstream in(source_path("config/controllers/default.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string on = "observer: {enabled: true, gain: 1.0}";
+  const std::size_t at = text.find(on);
+  EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
+  if (at != std::string::npos) text.replace(at, on.size(), "observer: " + observer);
+  const std::string off = "antibacklash: false";
+  const std::size_t ab = text.find(off);
+  EXPECT_NE(ab, std::string::npos) << "default.yaml no longer says " << off;
+  if (ab != std::string::npos) {
+    text.replace(ab, off.size(), "antibacklash: true\n  signs: [1, -1, 1, -1]\n  tau_min: 0.5");
+  }
+  std::ofstream(file) << text;
+  return file;
+}
+
+/// The largest |FM_i| of a run [N, N m].
+double max_generalized_force(const RunLog& log) {
+  double out = 0.0;
+  for (const LogRow& row : log.rows()) out = std::max(out, row.FM.cwiseAbs().maxCoeff());
+  return out;
+}
+
+TEST(OffsetFree, WithBacklashAndAntibacklashTheObserverDoesNotWindUpAtTheTorqueLimits) {
+  // config/plants/with_drives.yaml as it is (backlash 0.3 mrad, its encoders). The observer
+  // used to remember the FM it asked for where the allocator produced alpha FM (limits): it read
+  // the shortfall as a disturbance and wound up to FM of 9e3 N, a following-error fault.
+  const DwellRun run = dwell_run("drives_backlash_windup",
+                                 default_with_antibacklash("windup", "{enabled: true, gain: 1.0}"),
+                                 source_path("config/plants/with_drives.yaml"));
+  record("drives_backlash_observer_on", run);
+  RecordProperty("drives_backlash_max_fm", std::to_string(max_generalized_force(run.result.log)));
+  EXPECT_TRUE(run.result.fault.empty()) << run.result.fault;
+  EXPECT_FALSE(run.result.summary.faulted) << run.result.summary.verdict;
+  // Measured: 442 um, FM at most 100 N (16 N on the ideal plant), but the velocity noise
+  // still makes the drives cross the play: the limits are hit (see the velocity filter).
+  EXPECT_LE(max_generalized_force(run.result.log), 200.0);
+}
+
 }  // namespace
 }  // namespace pgpc

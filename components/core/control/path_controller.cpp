@@ -53,6 +53,12 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0,
                     condensed);
   observer_.configure(n, settings.observer);
+  if (settings_.observer.enabled && settings_.design == Design::kTwoStep) {
+    saturation_.configure(model, AllocationSettings{}, Ts);
+  }
+  no_preference_.setZero(model.arm_count());
+  saturated_.torque.setZero(model.arm_count());
+  u_produced_.setZero(nu);
   B_F_.setZero(2 * n, n);
   pinv_RtT_.setZero(nu, n);
   X_.setZero(2 * n);
@@ -111,7 +117,16 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   }
   out.u = u_all_.head(nu);
   u_prev_ = out.u;
-  if (observer_.enabled()) observer_.remember(discrete_, B_F_, X_, out.u);
+  if (observer_.enabled()) {
+    // Anti-windup: the force the drives can produce (the allocator scales u by the same alpha).
+    u_produced_ = out.u;
+    if (linearizer_.design() == Design::kTwoStep &&
+        saturation_.allocate(linearizer_.terms().RtT, out.u, no_preference_, saturated_) ==
+            AllocationStatus::kLimitHit) {
+      u_produced_ *= saturated_.fm_scale;
+    }
+    observer_.remember(discrete_, B_F_, X_, u_produced_);
+  }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
 }

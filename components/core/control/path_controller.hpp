@@ -6,6 +6,12 @@
 //   X^, u(k-1) -> Linearizer -> (6) -> predict -> (7, 8) -> PredictiveLaw -> (11) or (13-16)
 //   X^ -> DisturbanceObserver -> d^ -> f of (7) shifted by B_F d^ at every stage
 //
+// Anti-windup (two-step design, observer on): the observer remembers the generalized force the
+// drives can produce, alpha u(k), alpha the largest fraction of u(k) within the torque limits
+// (what the allocator produces, DriveAllocator's kLimitHit). Remembering u(k) itself made the
+// observer read the shortfall as a disturbance, add it to the next u, and wind up without bound
+// (the with_drives plant with backlash: FM of 9e3 N, a following-error fault).
+//
 // Two criteria (ControllerSettings::criterion):
 //   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
 //   kTracking  the default: (9) plus the planned velocities at the samples, weight
@@ -22,6 +28,7 @@
 #include <Eigen/Core>
 
 #include "control/disturbance_observer.hpp"
+#include "control/drive_allocation.hpp"
 #include "control/linear_model.hpp"
 #include "control/predictive_law.hpp"
 #include "control/state_estimator.hpp"
@@ -109,6 +116,10 @@ class PathController {
   DiscreteModel discrete_;
   DiscreteModel predicted_;
   DisturbanceObserver observer_;
+  DriveAllocator saturation_;  ///< the torque limits alone: alpha of u(k) for the observer
+  AllocationResult saturated_;
+  DriveVector no_preference_;  ///< zero: the minimum-norm preference of saturation_
+  InputVector u_produced_;     ///< alpha u(k)
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof> B_F_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxInput, kMaxDof> pinv_RtT_;
   Prediction prediction_;
