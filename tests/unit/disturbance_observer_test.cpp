@@ -72,11 +72,42 @@ TEST(DisturbanceObserver, SwitchedOffItEstimatesNothing) {
   EXPECT_TRUE(observer.disturbance().isZero(0.0));
 }
 
+TEST(DisturbanceObserver, AVelocityGainTakesThatShareOfTheVelocityInnovation) {
+  const int n = 2;
+  const DiscreteModel m = double_integrator(n, 0.01, 1.0);
+  ObserverSettings s;
+  s.velocity_gain = 0.25;
+  DisturbanceObserver observer;
+  observer.configure(n, s);
+  const Eigen::Vector2d u(0.3, -0.2);
+  const StateVector X0 = StateVector::Zero(2 * n);
+  observer.remember(m, m.B, X0, u);
+  const StateVector predicted = step(m, X0, u, Eigen::Vector2d::Zero());
+  StateVector measured = predicted;
+  measured.tail(n) += Eigen::Vector2d(1e-3, -2e-3);  // velocity noise, positions exact
+  ASSERT_TRUE(observer.update(measured));
+  // x'^ = x'_pred + L (x'_meas - x'_pred); the pose as measured.
+  EXPECT_LT((observer.state().head(n) - measured.head(n)).norm(), 1e-15);
+  const Eigen::Vector2d expected =
+      predicted.tail(n) + 0.25 * (measured.tail(n) - predicted.tail(n));
+  EXPECT_LT((observer.state().tail(n) - expected).norm(), 1e-12);
+  EXPECT_LT((observer.innovation().tail(n) - 0.25 * (measured.tail(n) - predicted.tail(n))).norm(),
+            1e-12);
+  // Gain 1 (the default): the state is the measurement.
+  DisturbanceObserver plain;
+  plain.configure(n, ObserverSettings{});
+  plain.remember(m, m.B, X0, u);
+  ASSERT_TRUE(plain.update(measured));
+  EXPECT_TRUE(plain.state().isApprox(measured, 0.0));
+}
+
 TEST(DisturbanceObserver, UpdateAllocatesNothing) {
   if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
   const DiscreteModel m = double_integrator(3, 0.01, 1.0);
   DisturbanceObserver observer;
-  observer.configure(3, ObserverSettings{});
+  ObserverSettings s;
+  s.velocity_gain = 0.5;
+  observer.configure(3, s);
   const StateVector X = StateVector::Constant(6, 0.001);
   const Eigen::Vector3d u(0.1, 0.2, 0.3);
   test::MallocCounter counter;

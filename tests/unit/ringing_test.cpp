@@ -275,5 +275,34 @@ TEST(OffsetFree, WithBacklashAndAntibacklashTheObserverDoesNotWindUpAtTheTorqueL
   EXPECT_LE(max_generalized_force(run.result.log), 200.0);
 }
 
+TEST(OffsetFree, WithBacklashAndAntibacklashTheVelocityFilterKeepsTheErrorNearTheEstimateError) {
+  // The same run with observer.velocity_gain 0.5: the encoders' velocity noise (1e-3 rad/s)
+  // no longer carries the drives across the play.
+  const std::string plant = source_path("config/plants/with_drives.yaml");
+  const DwellRun filtered = dwell_run(
+      "drives_backlash_filtered",
+      default_with_antibacklash("filtered", "{enabled: true, gain: 1.0, velocity_gain: 0.5}"),
+      plant);
+  const DwellRun blind =
+      dwell_run("drives_backlash_off", default_with_antibacklash("off", "{enabled: false}"), plant);
+  record("drives_backlash_filtered", filtered);
+  record("drives_backlash_observer_off", blind);
+  RecordProperty("drives_backlash_filtered_estimate_error_um",
+                 std::to_string(filtered.result.summary.max_estimate_error_m * 1e6));
+  RecordProperty("drives_backlash_observer_off_limit_hits",
+                 std::to_string(blind.result.summary.limit_hit_samples));
+  // Measured: 64.6 um against a 61.0 um estimate error (the motor-side encoders read the teeth
+  // at one side of the 0.3 mrad play, which no estimate can see); observer off 1275 um with
+  // 136 allocations at the limits.
+  ASSERT_TRUE(filtered.result.summary.passed) << filtered.result.summary.verdict;
+  EXPECT_LE(filtered.result.summary.max_tracking_error_m,
+            1.2 * filtered.result.summary.max_estimate_error_m);
+  EXPECT_EQ(filtered.result.summary.limit_hit_samples, 0);
+  EXPECT_EQ(filtered.result.summary.torque_sign_changes, 0);
+  EXPECT_EQ(filtered.rest.sign_changes, 0);
+  EXPECT_LE(filtered.result.summary.max_tracking_error_m,
+            0.2 * blind.result.summary.max_tracking_error_m);
+}
+
 }  // namespace
 }  // namespace pgpc

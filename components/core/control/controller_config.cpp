@@ -65,6 +65,8 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
         o.non_negative("velocity_weight", c.gpc.observer.velocity_weight);
     c.gpc.observer.max_disturbance =
         o.non_negative("max_disturbance", c.gpc.observer.max_disturbance);
+    c.gpc.observer.velocity_gain = o.positive("velocity_gain", c.gpc.observer.velocity_gain);
+    if (c.gpc.observer.velocity_gain > 1.0) o.fail("velocity_gain", "must be in (0, 1]");
     o.finish();
   }
   g.finish();

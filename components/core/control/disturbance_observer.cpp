@@ -16,6 +16,9 @@ void DisturbanceObserver::configure(int dof, const ObserverSettings& settings) {
   if (!(settings.max_disturbance >= 0.0)) {
     throw std::invalid_argument("observer.max_disturbance: must be >= 0");
   }
+  if (!(settings.velocity_gain > 0.0 && settings.velocity_gain <= 1.0)) {
+    throw std::invalid_argument("observer.velocity_gain: must be in (0, 1]");
+  }
   s_ = settings;
   n_ = dof;
   A_.setZero(2 * n_, 2 * n_);
@@ -24,6 +27,7 @@ void DisturbanceObserver::configure(int dof, const ObserverSettings& settings) {
   X_prev_.setZero(2 * n_);
   innovation_.setZero(2 * n_);
   weighted_.setZero(2 * n_);
+  state_.setZero(2 * n_);
   u_prev_.setZero(0);
   B_F_.setZero(2 * n_, n_);
   fit_.setZero(2 * n_, n_);
@@ -53,6 +57,7 @@ void DisturbanceObserver::remember(const DiscreteModel& model,
 }
 
 bool DisturbanceObserver::update(const Eigen::Ref<const Eigen::VectorXd>& X) noexcept {
+  state_ = X;
   if (!s_.enabled || !have_model_) return true;
   // e = X^(k) - (A X^(k-1) + B u(k-1) + c + B_F d^)
   innovation_ = X;
@@ -61,6 +66,11 @@ bool DisturbanceObserver::update(const Eigen::Ref<const Eigen::VectorXd>& X) noe
   innovation_ -= c_;
   innovation_.noalias() -= B_F_ * d_;
   if (!innovation_.allFinite()) return false;
+  // x'^ = x'_pred + L (x'_meas - x'_pred): the velocity innovation, and the fit, take L of it.
+  if (s_.velocity_gain < 1.0) {
+    state_.tail(n_) -= (1.0 - s_.velocity_gain) * innovation_.tail(n_);
+    innovation_.tail(n_) *= s_.velocity_gain;
+  }
   // delta = argmin |V (B_F delta - e)|: a 2n x n least-squares problem (QR, full column rank:
   // the velocity block of B_F is Ts M_r^-1 to first order).
   fit_ = B_F_;

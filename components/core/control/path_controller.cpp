@@ -96,8 +96,13 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   out.velocity = estimator_.velocity();
   X_.head(n) = out.pose;
   X_.tail(n) = out.velocity;
-  // The innovation of the sample that ended corrects d^ (X^(k) against the last prediction).
-  if (observer_.enabled()) observer_.update(X_);
+  // The innovation of the sample that ended corrects d^ (X^(k) against the last prediction)
+  // and filters the velocity estimate (observer.velocity_gain).
+  if (observer_.enabled()) {
+    observer_.update(X_);
+    X_ = observer_.state();
+    out.velocity = X_.tail(n);
+  }
   if (linearizer_.linearize(X_, u_prev_, discrete_) != LinearizeStatus::kOk) {
     observer_.forget();
     return out.status = ControllerStatus::kLinearizeFailed;
