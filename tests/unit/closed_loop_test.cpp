@@ -272,6 +272,23 @@ TEST(Antibacklash, WhereTheSignsCannotAllHoldThePreloadIsGivenUpAsARamp) {
   }
 }
 
+TEST(Antibacklash, UnderTheTrackingCriterionTheRateBoundKeepsTheStepWithinTwiceThePlainOne) {
+  const RunSetup with = five_drive_setup("antibacklash_5_tracking");
+  const LoopResult ab = OfflineLoop(with).run();
+  const RunSetup without = five_drive_setup("no_antibacklash_5_tracking");
+  const LoopResult plain = OfflineLoop(without).run();
+  ASSERT_GT(ab.summary.sign_infeasible_samples, 0) << "the case no longer reaches the edge";
+  const double step_ab = largest_torque_step(ab.log), step_plain = largest_torque_step(plain.log);
+  RecordProperty("largest_step_antibacklash_Nm", std::to_string(step_ab));
+  RecordProperty("largest_step_without_Nm", std::to_string(step_plain));
+  RecordProperty("max_error_um", std::to_string(ab.summary.max_tracking_error_m * 1e6));
+  // Measured: 1.427 N m against 0.746 N m (1.91x); rate_before_margins false: 1.4925 (2.001x).
+  EXPECT_LE(step_ab, 2.0 * step_plain);
+  EXPECT_EQ(ab.summary.limit_hit_samples, 0);
+  EXPECT_TRUE(ab.summary.passed) << ab.summary.verdict;
+  EXPECT_LE(ab.summary.max_tracking_error_m, 2.0 * plain.summary.max_tracking_error_m);
+}
+
 TEST(Antibacklash, APreferredPreviousPreloadRelaxesInsteadOfWindingUp) {
   RunSetup previous = five_drive_setup("antibacklash_5");
   previous.allocator.allocation.prefer_previous = true;

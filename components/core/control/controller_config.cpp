@@ -101,13 +101,14 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
     c.allocation.tau_min = a.positive("tau_min");
     // Default: twice the margin per sample (a ramp of tau_min takes half a sample); 0: unbounded.
     c.allocation.max_preload_step = a.non_negative("max_preload_step", 2.0 * c.allocation.tau_min);
+    c.allocation.rate_before_margins = a.boolean("rate_before_margins", false);
     for (const auto& arm : model.description().arms) {
       if (!(c.allocation.tau_min < arm.torque_limit)) {
         a.fail("tau_min", "must be below every drive's torque_limit");
       }
     }
   } else {
-    for (const char* key : {"signs", "tau_min", "max_preload_step"}) {
+    for (const char* key : {"signs", "tau_min", "max_preload_step", "rate_before_margins"}) {
       if (a.has(key)) a.fail(key, "only used with antibacklash: true");
     }
   }

@@ -160,6 +160,7 @@ bool DriveAllocator::allocate_within_limits(const Eigen::Ref<const Eigen::Vector
   // Every margin, with the preload's rate bound or, where the margins need a faster preload,
   // without it.
   for (const bool rate : {true, false}) {
+    if (!rate && s_.rate_before_margins) break;
     if (solve(FM, lower_sign_, upper_sign_, u_pref, rate, u)) {
       out.status = AllocationStatus::kOk;
       return true;

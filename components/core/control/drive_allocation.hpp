@@ -21,6 +21,9 @@
 //     |p_i - p_prev,i| <= d_i (2 m more rows of the QP). It gives way to the margins where they
 //     need a faster preload, and to the limits; where the margins cannot all hold it is kept,
 //     so that a margin is given up (and regained) as a ramp, not a step.
+//     With rate_before_margins it does not give way to the margins either: the largest smallest
+//     margin under the rate bound is taken (kSignInfeasible), so that no drive's torque changes
+//     by more than max_preload_step plus the change of the minimum-norm part.
 //   - Graceful antibacklash: when not every margin sign_i u_i >= tau_min can hold, the
 //     allocation maximises the smallest margin, t* = max t subject to sign_i u_i >= t for every
 //     drive (t* < tau_min, found by bisection on the QP's feasibility; t* may be negative:
@@ -52,6 +55,10 @@ struct AllocationSettings {
   double tau_min = 0.0;   ///< antibacklash margin [N m]
   /// Antibacklash: the preload's change per sample and drive [N m]; 0: unbounded.
   double max_preload_step = 0.0;
+  /// Antibacklash: the rate bound ranks above the margins: where the margins need a faster
+  /// preload than max_preload_step, the largest smallest margin under the rate bound is taken
+  /// (kSignInfeasible) instead of a step of the preload.
+  bool rate_before_margins = false;
   bool prefer_previous = false;  ///< two-step: u_pref = last torques (smooth preload), not 0
   /// prefer_previous: the time constant [s] of the relaxation toward the minimum-norm preload.
   double preload_relaxation = 0.1;
