@@ -1,5 +1,6 @@
 #include "dds/detail/endpoint.hpp"
 
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -11,6 +12,7 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/ReadCondition.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
@@ -150,8 +152,20 @@ bool WriterEndpoint::wait_for_acknowledgments(std::chrono::milliseconds timeout)
 
 // ---------------------------------------------------------------------------------------------
 
+// on_data_available in Fast DDS's receive thread: the sample is handled where it arrived, with
+// no hand-off (and context switch) to the component's thread.
+struct DataListener final : fdds::DataReaderListener {
+  std::mutex mutex;  // serializes the calls and set_on_data()
+  std::function<void()> on_data;
+  void on_data_available(fdds::DataReader* /*reader*/) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    if (on_data) on_data();
+  }
+};
+
 struct ReaderEndpoint::Impl {
   std::shared_ptr<ParticipantImpl> participant;
+  DataListener listener;
   fdds::Subscriber* subscriber = nullptr;
   fdds::DataReader* reader = nullptr;
   fdds::ReadCondition* unread = nullptr;
@@ -196,6 +210,7 @@ ReaderEndpoint::ReaderEndpoint(Participant& participant, const TopicDescriptor& 
 }
 
 ReaderEndpoint::~ReaderEndpoint() {
+  impl_->reader->set_listener(nullptr, fdds::StatusMask::none());
   impl_->wait_set.detach_condition(stop_condition());
   impl_->wait_set.detach_condition(*impl_->unread);
   impl_->reader->delete_readcondition(impl_->unread);
@@ -231,6 +246,16 @@ std::size_t ReaderEndpoint::matched() const noexcept {
 
 bool ReaderEndpoint::wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const {
   return poll_matched([this] { return matched(); }, count, timeout);
+}
+
+void ReaderEndpoint::set_on_data(std::function<void()> on_data) {
+  const bool on = static_cast<bool>(on_data);
+  {
+    std::lock_guard<std::mutex> lock(impl_->listener.mutex);
+    impl_->listener.on_data = std::move(on_data);
+  }
+  impl_->reader->set_listener(on ? &impl_->listener : nullptr,
+                              on ? fdds::StatusMask::data_available() : fdds::StatusMask::none());
 }
 
 fdds::ReadCondition& ReaderEndpoint::unread_condition() noexcept { return *impl_->unread; }

@@ -568,4 +568,63 @@ void Node::write_stats(int exit_code) const {
   out.write(path);
 }
 
+// --- LockstepRelay ------------------------------------------------------------------------
+
+LockstepRelay::~LockstepRelay() {
+  for (const auto& detach : detach_) detach();
+}
+
+// Fast DDS calls a listener with its reader's lock held, and `work` takes from every attached
+// reader: a callback that waited for mutex_ could deadlock with one that holds it (a reader's
+// lock against mutex_, seen with UDP's several receive threads). So a callback only tries the
+// lock; the thread that holds it runs `work` again for the callbacks it turned away (dirty_).
+void LockstepRelay::on_data() noexcept {
+  dirty_.store(true);
+  while (dirty_.load() && mutex_.try_lock()) {
+    drain();
+    mutex_.unlock();
+  }
+}
+
+void LockstepRelay::drain() noexcept {
+  while (dirty_.exchange(false)) {
+    if (handed_ || finished_ || failure_) continue;  // serve() runs `work` after publishing
+    try {
+      if (!work_()) {
+        handed_ = true;
+        wake_.notify_one();
+      }
+    } catch (...) {
+      failure_ = std::current_exception();
+      dds::request_stop();
+      wake_.notify_one();
+    }
+  }
+}
+
+void LockstepRelay::finish() noexcept {
+  finished_ = true;
+  wake_.notify_one();
+}
+
+void LockstepRelay::serve(const std::function<void()>& publish, const std::function<void()>& idle) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    drain();
+    if (dds::stop_requested() || finished_ || failure_) break;
+    if (!wake_.wait_for(lock, kPoll, [this] { return handed_ || finished_ || failure_; })) {
+      drain();
+      idle();  // under the lock: it may look at what `work` keeps
+      continue;
+    }
+    if (!handed_) continue;
+    lock.unlock();  // callbacks do nothing while handed_: the receive thread stays free
+    publish();
+    lock.lock();
+    handed_ = false;
+    dirty_.store(true);  // what came meanwhile
+  }
+  if (failure_) std::rethrow_exception(failure_);
+}
+
 }  // namespace pgpc::node

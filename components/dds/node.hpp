@@ -37,6 +37,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <map>
 #include <memory>
@@ -299,6 +300,61 @@ class Node {
   bool running_ = false;
 
   StatsJson stats_;  ///< what the component added with stat(), in its order
+};
+
+/// The lockstep hot path of a clock client in Fast DDS's receive thread: a sample is taken,
+/// handled and answered where it arrived (dds::Reader::set_on_data), not handed to the
+/// component's thread through a WaitSet, which costs a thread wake-up (a context switch) per hop.
+///
+///   LockstepRelay relay([&] {                     // take, compute, one try at write()
+///     while (forces.take(force) == kSample) { ...; if (!commands.write(command)) return false; }
+///     return true;
+///   });
+///   relay.attach(forces);
+///   relay.serve([&] { node.publish(commands, command); ... }, [&] { node.check_peer(...); });
+///
+/// `work` must not wait for DDS traffic: the receive thread that runs it also takes the
+/// acknowledgements and the other readers' samples. So it tries write() once; when that fails
+/// (a KEEP_ALL history full: the recorder lags), `work` returns false and the sample goes to
+/// serve(), which publishes it from the component's thread (node.publish retries) and then runs
+/// `work` again. Meanwhile callbacks do nothing (lockstep: no further input comes before the
+/// answer). `work` runs one call at a time, in a callback's thread or serve()'s.
+class LockstepRelay {
+ public:
+  explicit LockstepRelay(std::function<bool()> work) : work_(std::move(work)) {}
+  /// Detaches every attached reader: no callback runs once this returns.
+  ~LockstepRelay();
+  LockstepRelay(const LockstepRelay&) = delete;
+  LockstepRelay& operator=(const LockstepRelay&) = delete;
+
+  /// Runs `work` from `reader`'s callback (and once at once for samples already waiting). The
+  /// reader must outlive the relay (declare it first).
+  template <typename Reader>
+  void attach(Reader& reader) {
+    detach_.push_back([&reader] { reader.set_on_data({}); });
+    reader.set_on_data([this] { on_data(); });
+    on_data();  // what came before
+  }
+  /// The component's thread until a stop is requested or `work` calls finish(): `publish` for
+  /// what `work` handed over, `idle` after every kPoll without (peer and timeout checks, one at a
+  /// time with `work`; it may throw, or call finish()). Rethrows what `work` threw in a callback
+  /// (that also requests a stop).
+  void serve(const std::function<void()>& publish, const std::function<void()>& idle);
+  /// From `work` or `idle`: the run is over; serve() returns, callbacks do nothing.
+  void finish() noexcept;
+
+ private:
+  void on_data() noexcept;
+  void drain() noexcept;  ///< with mutex_ held
+
+  std::function<bool()> work_;
+  std::vector<std::function<void()>> detach_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool handed_ = false;  ///< a sample waits for serve() to publish it
+  bool finished_ = false;
+  std::atomic<bool> dirty_{false};  ///< a callback came that `work` has not seen yet
+  std::exception_ptr failure_;
 };
 
 }  // namespace pgpc::node

@@ -20,7 +20,9 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
+#include <utility>
 
 #include "dds/detail/endpoint.hpp"
 #include "dds/endpoint_status.hpp"
@@ -55,6 +57,14 @@ class Reader {
 
   /// Blocks until an unread sample is there, the timeout passes or a stop is requested.
   WaitResult wait(std::chrono::nanoseconds timeout) noexcept { return endpoint_.wait(timeout); }
+
+  /// Calls `on_data` from Fast DDS's receive thread whenever samples arrive (not for those
+  /// already waiting: take them yourself after this call): the lockstep hot path handles a sample
+  /// where it arrived, without waking another thread (a context switch per hop saved). The callback
+  /// must not throw, and must not wait for DDS traffic (that thread also receives it:
+  /// acknowledgements, the other readers' samples). Calls are serialized; after set_on_data({})
+  /// none is running. take() then belongs to the callback; wait() is not for this Reader any more.
+  void set_on_data(std::function<void()> on_data) { endpoint_.set_on_data(std::move(on_data)); }
 
   /// Matched writers now.
   std::size_t matched() const noexcept { return endpoint_.matched(); }

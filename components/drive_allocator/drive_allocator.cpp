@@ -73,52 +73,80 @@ int run_allocator(node::Node& node) {
   node.ready();
 
   std::uint64_t next = 0;  // samples below this are stale
-  while (!dds::stop_requested()) {
+  // GeneralizedForce k (in `force`) checked and allocated into `command`; false: dropped.
+  const auto allocate = [&]() -> bool {
+    const std::uint64_t k = force.sample();
+    if (k < next || (lockstep && k != next)) {
+      node.drop("GeneralizedForce %llu: expected sample %llu", static_cast<ull>(k),
+                static_cast<ull>(next));
+      return false;
+    }
+    if (force.design() != design ||
+        force.solver_status() > static_cast<std::uint32_t>(kLastControllerStatus)) {
+      node.drop("GeneralizedForce %llu: other design or unknown solver_status %u",
+                static_cast<ull>(k), static_cast<unsigned>(force.solver_status()));
+      return false;
+    }
+    const bool usable_input = usable(static_cast<ControllerStatus>(force.solver_status()));
+    if (usable_input &&
+        (!valid_sequence(force.u(), n_u) || !valid_sequence(force.pose_estimate(), n))) {
+      node.drop("GeneralizedForce %llu: u not %d or pose not %d finite values", static_cast<ull>(k),
+                n_u, n);
+      return false;
+    }
+    node.running();
+    // Without usable control the stage skips: zero torque, kAllocationSkipped on the wire.
+    stage.step(static_cast<ControllerStatus>(force.solver_status()),
+               as_vector(force.pose_estimate()), as_vector(force.u()), result);
+    node::assign(command.torque(), result.allocation.torque);
+    node::assign(command.fm(), result.FM);
+    command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
+    command.lost_sign(result.allocation.lost_sign);
+    if (result.allocation.lost_sign != 0) {
+      char drives[64];
+      drive_list(result.allocation.lost_sign, drives, sizeof drives);
+      node.warn_throttled(
+          "DriveCommand %llu: antibacklash: drive(s) %s (0-based) below their "
+          "sign margin (smallest margin %.3g N m)",
+          static_cast<ull>(k), drives, result.allocation.min_margin);
+    }
+    command.sample(k);
+    command.state_stamp_ns(force.state_stamp_ns());
+    command.stamp_ns(dds::monotonic_ns());
+    return true;
+  };
+  const auto published = [&] {
+    node.status().count_sample(command.sample());
+    next = command.sample() + 1;
+  };
+
+  if (lockstep) {
+    // In Fast DDS's receive thread (node::LockstepRelay): one try at write(); a full KEEP_ALL
+    // history (the recorder lagging) hands the command to this thread, which retries.
+    node::LockstepRelay relay([&] {
+      while (forces.take(force) == TakeResult::kSample) {
+        if (!allocate()) continue;
+        if (!commands.write(command)) return false;  // to serve()
+        published();
+      }
+      return true;
+    });
+    relay.attach(forces);
+    relay.serve(
+        [&] {
+          node.publish(commands, command);
+          published();
+        },
+        [&] { node.check_peer(forces.matched(), forces.topic_name()); });
+  }
+  while (!lockstep && !dds::stop_requested()) {
     const WaitResult waited = forces.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(forces.matched(), forces.topic_name());
     if (waited != WaitResult::kReady) continue;
     while (forces.take(force) == TakeResult::kSample) {
-      const std::uint64_t k = force.sample();
-      if (k < next || (lockstep && k != next)) {
-        node.drop("GeneralizedForce %llu: expected sample %llu", static_cast<ull>(k),
-                  static_cast<ull>(next));
-        continue;
-      }
-      if (force.design() != design ||
-          force.solver_status() > static_cast<std::uint32_t>(kLastControllerStatus)) {
-        node.drop("GeneralizedForce %llu: other design or unknown solver_status %u",
-                  static_cast<ull>(k), static_cast<unsigned>(force.solver_status()));
-        continue;
-      }
-      const bool usable_input = usable(static_cast<ControllerStatus>(force.solver_status()));
-      if (usable_input &&
-          (!valid_sequence(force.u(), n_u) || !valid_sequence(force.pose_estimate(), n))) {
-        node.drop("GeneralizedForce %llu: u not %d or pose not %d finite values",
-                  static_cast<ull>(k), n_u, n);
-        continue;
-      }
-      node.running();
-      // Without usable control the stage skips: zero torque, kAllocationSkipped on the wire.
-      stage.step(static_cast<ControllerStatus>(force.solver_status()),
-                 as_vector(force.pose_estimate()), as_vector(force.u()), result);
-      node::assign(command.torque(), result.allocation.torque);
-      node::assign(command.fm(), result.FM);
-      command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
-      command.lost_sign(result.allocation.lost_sign);
-      if (result.allocation.lost_sign != 0) {
-        char drives[64];
-        drive_list(result.allocation.lost_sign, drives, sizeof drives);
-        node.warn_throttled(
-            "DriveCommand %llu: antibacklash: drive(s) %s (0-based) below their "
-            "sign margin (smallest margin %.3g N m)",
-            static_cast<ull>(k), drives, result.allocation.min_margin);
-      }
-      command.sample(k);
-      command.state_stamp_ns(force.state_stamp_ns());
-      command.stamp_ns(dds::monotonic_ns());
+      if (!allocate()) continue;
       node.publish(commands, command);
-      node.status().count_sample(k);
-      next = k + 1;
+      published();
     }
   }
   node.flush(commands);

@@ -92,11 +92,9 @@ int run_controller(node::Node& node) {
       }
     }
   };
-  // Window k, waiting for it up to the lockstep timeout or one sample period (realtime).
+  // Realtime: window k, waiting for it up to one sample period.
   const auto window_for = [&](std::uint64_t k) -> const ReferenceRing::Window* {
-    const std::chrono::nanoseconds patience =
-        lockstep ? std::chrono::nanoseconds(node::kLockstepTimeout) : node.sample_period();
-    const auto deadline = std::chrono::steady_clock::now() + patience;
+    const auto deadline = std::chrono::steady_clock::now() + node.sample_period();
     take_windows();
     for (;;) {
       if (const ReferenceRing::Window* w = references.find(k)) return w;
@@ -108,51 +106,100 @@ int run_controller(node::Node& node) {
     }
   };
 
+  // DriveState k (in `state`) usable for the next sample? Else dropped.
+  const auto check_state = [&]() -> bool {
+    const std::uint64_t k = state.sample();
+    if (k < next || (lockstep && k != next)) {
+      node.drop("DriveState %llu: expected sample %llu", static_cast<ull>(k),
+                static_cast<ull>(next));
+      return false;
+    }
+    if (!state.valid() || !valid_sequence(state.q1(), m) || !valid_sequence(state.dq1(), m)) {
+      node.drop("DriveState %llu: invalid, or q1/dq1 not %d finite values", static_cast<ull>(k), m);
+      return false;
+    }
+    return true;
+  };
   bool started = false;
-  while (!dds::stop_requested()) {
+  // GeneralizedForce k from DriveState k and its window, into `force`.
+  const auto control = [&](const ReferenceRing::Window& w) {
+    const std::uint64_t k = state.sample();
+    if (!started) {
+      controller.reset(w.pose);  // the estimator's seed: the reference at the first sample
+      started = true;
+      node.running();
+    }
+    ControllerStatus status =
+        controller.step(as_vector(state.q1()), as_vector(state.dq1()), w.w, w.v, out);
+    status = supervision.check(k, as_vector(state.q1()), controller, w.pose, status, out);
+    if (supervision.faulted_now()) node.fault(supervision.describe());
+    force.sample(k);
+    force.state_stamp_ns(state.stamp_ns());
+    node::assign(force.u(), out.u);
+    node::assign(force.pose_estimate(), out.pose);
+    node::assign(force.velocity_estimate(), out.velocity);
+    force.sqrt_j(out.sqrt_J);
+    force.solver_status(static_cast<std::uint32_t>(status));
+    force.stamp_ns(dds::monotonic_ns());
+  };
+  const auto published = [&] {
+    node.status().count_sample(force.sample());
+    next = force.sample() + 1;
+  };
+
+  if (lockstep) {
+    // In Fast DDS's receive thread (node::LockstepRelay), from either reader's callback: a
+    // state whose window has not come yet is held until the window's callback.
+    bool held = false;  // `state` waits for its window
+    std::chrono::steady_clock::time_point held_since{};
+    node::LockstepRelay relay([&] {
+      take_windows();
+      for (;;) {
+        if (!held) {
+          if (states.take(state) != TakeResult::kSample) return true;
+          if (!check_state()) continue;
+          held = true;
+          held_since = std::chrono::steady_clock::now();
+        }
+        const ReferenceRing::Window* w = references.find(state.sample());
+        if (w == nullptr) return true;
+        held = false;
+        control(*w);
+        if (!forces.write(force)) return false;  // to serve()
+        published();
+      }
+    });
+    relay.attach(windows);
+    relay.attach(states);
+    relay.serve(
+        [&] {
+          node.publish(forces, force);
+          published();
+        },
+        [&] {
+          node.check_peer(states.matched(), states.topic_name());
+          if (held && std::chrono::steady_clock::now() - held_since > node::kLockstepTimeout) {
+            throw node::Fault("no ReferenceWindow for sample " + std::to_string(state.sample()));
+          }
+        });
+  }
+  while (!lockstep && !dds::stop_requested()) {
     const WaitResult waited = states.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
     if (waited != WaitResult::kReady) continue;
     while (states.take(state) == TakeResult::kSample) {
+      if (!check_state()) continue;
       const std::uint64_t k = state.sample();
-      if (k < next || (lockstep && k != next)) {
-        node.drop("DriveState %llu: expected sample %llu", static_cast<ull>(k),
-                  static_cast<ull>(next));
-        continue;
-      }
-      if (!state.valid() || !valid_sequence(state.q1(), m) || !valid_sequence(state.dq1(), m)) {
-        node.drop("DriveState %llu: invalid, or q1/dq1 not %d finite values", static_cast<ull>(k),
-                  m);
-        continue;
-      }
       const ReferenceRing::Window* w = window_for(k);
       if (w == nullptr) {
         if (dds::stop_requested()) break;
-        if (lockstep) throw node::Fault("no ReferenceWindow for sample " + std::to_string(k));
         node.drop("DriveState %llu: no ReferenceWindow within one sample", static_cast<ull>(k));
         next = k + 1;
         continue;
       }
-      if (!started) {
-        controller.reset(w->pose);  // the estimator's seed: the reference at the first sample
-        started = true;
-        node.running();
-      }
-      ControllerStatus status =
-          controller.step(as_vector(state.q1()), as_vector(state.dq1()), w->w, w->v, out);
-      status = supervision.check(k, as_vector(state.q1()), controller, w->pose, status, out);
-      if (supervision.faulted_now()) node.fault(supervision.describe());
-      force.sample(k);
-      force.state_stamp_ns(state.stamp_ns());
-      node::assign(force.u(), out.u);
-      node::assign(force.pose_estimate(), out.pose);
-      node::assign(force.velocity_estimate(), out.velocity);
-      force.sqrt_j(out.sqrt_J);
-      force.solver_status(static_cast<std::uint32_t>(status));
-      force.stamp_ns(dds::monotonic_ns());
+      control(*w);
       node.publish(forces, force);
-      node.status().count_sample(k);
-      next = k + 1;
+      published();
     }
   }
   node.flush(forces);

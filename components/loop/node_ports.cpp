@@ -15,8 +15,22 @@ void NodePorts::publish_state(std::uint64_t k, const DriveReading& reading, std:
   node::assign(state_.true_pose(), reading.true_pose);
   state_.valid(reading.valid);
   state_.stamp_ns(stamp_ns);
-  node_.publish(states_, state_);
+  if (try_once_) {
+    if (!states_.write(state_)) {
+      unsent_ = true;
+      return;
+    }
+  } else {
+    node_.publish(states_, state_);
+  }
   node_.status().count_sample(k);
+}
+
+void NodePorts::publish_unsent() {
+  if (!unsent_) return;
+  node_.publish(states_, state_);
+  node_.status().count_sample(state_.sample());
+  unsent_ = false;
 }
 
 LoopPorts::Wait NodePorts::wait_command(std::int64_t timeout_ns) {

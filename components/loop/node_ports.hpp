@@ -25,6 +25,13 @@ class NodePorts final : public LoopPorts {
   /// FAULT on pgpc/status; the first one is kept for the last log line.
   void fault(const char* reason) override;
 
+  /// Lockstep in Fast DDS's receive thread (node::LockstepRelay): publish_state() tries write()
+  /// once, and a state it refused (a KEEP_ALL history full) waits for publish_unsent(), from
+  /// the component's thread (node::Node::publish retries there).
+  void set_try_once(bool on) noexcept { try_once_ = on; }
+  bool unsent() const noexcept { return unsent_; }
+  void publish_unsent();
+
   std::uint64_t stale() const noexcept { return stale_; }
   std::uint64_t invalid() const noexcept { return invalid_; }
   const std::string& first_fault() const noexcept { return first_fault_; }
@@ -37,6 +44,8 @@ class NodePorts final : public LoopPorts {
   DriveState state_ = dds::make_sample<DriveState>();
   DriveCommand command_ = dds::make_sample<DriveCommand>();
   std::uint64_t stale_ = 0, invalid_ = 0;
+  bool try_once_ = false;
+  bool unsent_ = false;
   std::optional<std::uint64_t> applied_;  ///< the sample whose command was applied last
   std::string first_fault_;
 };

@@ -88,29 +88,51 @@ void SampleClockLoop::trip_watchdog(std::uint64_t k, std::int64_t now_ns, std::i
   ports.fault(reason);
 }
 
+void SampleClockLoop::publish_lockstep(std::uint64_t k, Clock& clock, DriveBackend& backend,
+                                       LoopPorts& ports) {
+  stats_.last_sample = k;
+  const std::int64_t woke = clock.now_ns();
+  backend.measure(k, woke, reading_);
+  stamp_ns_ = clock.now_ns();
+  ports.publish_state(k, reading_, stamp_ns_);
+}
+
+std::optional<LoopOutcome> SampleClockLoop::begin_lockstep(Clock& clock, DriveBackend& backend,
+                                                           LoopPorts& ports) {
+  start_ns_ = clock.now_ns();
+  if (config_.samples == 0) return LoopOutcome::kCompleted;
+  publish_lockstep(0, clock, backend, ports);
+  return std::nullopt;
+}
+
+std::optional<LoopOutcome> SampleClockLoop::advance_lockstep(Clock& clock, DriveBackend& backend,
+                                                             LoopPorts& ports) {
+  const std::uint64_t k = stats_.last_sample;
+  if (!take_commands(k, stamp_ns_, clock, backend, ports)) return std::nullopt;
+  const DriveMode mode = stats_.safe_state ? DriveMode::kSafe : DriveMode::kTorque;
+  if (backend.step(k, mode, torque_, kNever) == BackendStatus::kStop) {
+    return LoopOutcome::kBackendStopped;
+  }
+  if (k + 1 >= config_.samples) return LoopOutcome::kCompleted;
+  publish_lockstep(k + 1, clock, backend, ports);
+  return std::nullopt;
+}
+
+void SampleClockLoop::end_lockstep(Clock& clock) noexcept {
+  stats_.wall_s = static_cast<double>(clock.now_ns() - start_ns_) * 1e-9;
+}
+
 LoopOutcome SampleClockLoop::run_lockstep(Clock& clock, DriveBackend& backend, LoopPorts& ports) {
-  for (std::uint64_t k = 0; k < config_.samples; ++k) {
-    stats_.last_sample = k;
-    const std::int64_t woke = clock.now_ns();
-    backend.measure(k, woke, reading_);
-    const std::int64_t stamp = clock.now_ns();
-    ports.publish_state(k, reading_, stamp);
-    const std::int64_t deadline = stamp + config_.lockstep_timeout_ns;
-    bool got = false;
-    while (!got) {
-      if (clock.stop_requested()) return LoopOutcome::kStopped;
-      const std::int64_t left = deadline - clock.now_ns();
-      if (left <= 0) return LoopOutcome::kLockstepTimeout;
-      if (ports.wait_command(std::min(left, config_.poll_ns)) == LoopPorts::Wait::kReady) {
-        got = take_commands(k, stamp, clock, backend, ports);
-      }
-    }
-    const DriveMode mode = stats_.safe_state ? DriveMode::kSafe : DriveMode::kTorque;
-    if (backend.step(k, mode, torque_, kNever) == BackendStatus::kStop) {
-      return LoopOutcome::kBackendStopped;
+  std::optional<LoopOutcome> outcome = begin_lockstep(clock, backend, ports);
+  while (!outcome) {
+    if (clock.stop_requested()) return LoopOutcome::kStopped;
+    const std::int64_t left = lockstep_deadline_ns() - clock.now_ns();
+    if (left <= 0) return LoopOutcome::kLockstepTimeout;
+    if (ports.wait_command(std::min(left, config_.poll_ns)) == LoopPorts::Wait::kReady) {
+      outcome = advance_lockstep(clock, backend, ports);
     }
   }
-  return LoopOutcome::kCompleted;
+  return *outcome;
 }
 
 LoopOutcome SampleClockLoop::run_realtime(Clock& clock, DriveBackend& backend, LoopPorts& ports) {

@@ -24,6 +24,7 @@
 // itself (tests/unit/sample_clock_loop_test.cpp counts it).
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "clock.hpp"
@@ -114,6 +115,21 @@ class SampleClockLoop {
   const LoopStats& stats() const noexcept { return stats_; }
   const LoopConfig& config() const noexcept { return config_; }
 
+  /// Lockstep driven by the arrival of commands instead of run()'s waits (the plant handles a
+  /// command in Fast DDS's receive thread, node::LockstepRelay): begin_lockstep() measures and
+  /// publishes state 0; advance_lockstep(), whenever commands came, takes them and, with the one
+  /// for k, steps and publishes state k + 1. Both return the outcome once the run is over
+  /// (kCompleted, kBackendStopped), else nothing; end_lockstep() then sets stats().wall_s.
+  /// run() in lockstep is the same steps between waits. Once per configure.
+  std::optional<LoopOutcome> begin_lockstep(Clock& clock, DriveBackend& backend, LoopPorts& ports);
+  std::optional<LoopOutcome> advance_lockstep(Clock& clock, DriveBackend& backend,
+                                              LoopPorts& ports);
+  void end_lockstep(Clock& clock) noexcept;
+  /// Lockstep: when the wait for the current command runs out (kLockstepTimeout) [clock ns].
+  std::int64_t lockstep_deadline_ns() const noexcept {
+    return stamp_ns_ + config_.lockstep_timeout_ns;
+  }
+
  private:
   LoopOutcome run_lockstep(Clock& clock, DriveBackend& backend, LoopPorts& ports);
   LoopOutcome run_realtime(Clock& clock, DriveBackend& backend, LoopPorts& ports);
@@ -124,12 +140,16 @@ class SampleClockLoop {
   void trip_watchdog(std::uint64_t k, std::int64_t now_ns, std::int64_t silent_ns,
                      DriveBackend& backend, LoopPorts& ports);
   static void record(std::vector<double>& v, double value) noexcept;
+  /// Lockstep: measures and publishes state k (stamp_ns_).
+  void publish_lockstep(std::uint64_t k, Clock& clock, DriveBackend& backend, LoopPorts& ports);
 
   LoopConfig config_;
   int m_ = 0;
   DriveReading reading_;
   Eigen::VectorXd torque_;
   std::int64_t last_command_ns_ = 0;
+  std::int64_t start_ns_ = 0;  ///< lockstep: when begin_lockstep() ran
+  std::int64_t stamp_ns_ = 0;  ///< lockstep: the stamp of the state last published
   LoopStats stats_;
 };
 

@@ -25,6 +25,7 @@
 //   plant_simulator --deploy FILE [--config FILE] [--domain N] [--out DIR]
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "dds/node.hpp"
@@ -38,6 +39,43 @@ namespace pgpc {
 namespace {
 
 constexpr const char* kName = "plant_simulator";
+
+/// Lockstep with each command handled in Fast DDS's receive thread (node::LockstepRelay): the
+/// command is taken, the plant steps and state k + 1 goes out where the command arrived, without
+/// waking this thread. The same steps as SampleClockLoop::run's lockstep, without its waits.
+loop::LoopOutcome run_lockstep_in_callback(loop::SampleClockLoop& loop, loop::Clock& clock,
+                                           loop::DriveBackend& drives, loop::NodePorts& ports,
+                                           dds::Reader<DriveCommand>& commands) {
+  ports.set_try_once(true);
+  std::optional<loop::LoopOutcome> outcome = loop.begin_lockstep(clock, drives, ports);
+  ports.publish_unsent();
+  if (outcome) return *outcome;
+  {
+    node::LockstepRelay relay([&] {
+      for (;;) {
+        const std::uint64_t k = loop.stats().last_sample;
+        outcome = loop.advance_lockstep(clock, drives, ports);
+        if (outcome) {
+          relay.finish();
+          return true;
+        }
+        if (ports.unsent()) return false;                // state k + 1 to serve()
+        if (loop.stats().last_sample == k) return true;  // command k not here yet
+      }
+    });
+    relay.attach(commands);
+    relay.serve([&] { ports.publish_unsent(); },
+                [&] {
+                  if (clock.now_ns() >= loop.lockstep_deadline_ns()) {
+                    outcome = loop::LoopOutcome::kLockstepTimeout;
+                    relay.finish();
+                  }
+                });
+  }  // detached: no callback runs from here on
+  loop.end_lockstep(clock);
+  if (!outcome) outcome = loop::LoopOutcome::kStopped;
+  return *outcome;
+}
 
 int run_plant(node::Node& node) {
   RunSetup setup = make_run_setup(node.deploy());
@@ -72,7 +110,9 @@ int run_plant(node::Node& node) {
                 static_cast<unsigned long long>(config.samples), setup.deploy.Ts);
   loop::MonotonicClock clock(&dds::stop_requested);
   loop::NodePorts ports(node, states, commands, m);
-  const loop::LoopOutcome outcome = loop.run(clock, drives, ports);
+  const loop::LoopOutcome outcome =
+      config.lockstep ? run_lockstep_in_callback(loop, clock, drives, ports, commands)
+                      : loop.run(clock, drives, ports);
   node.flush(states);
   loop::report(node, loop, ports, "plant_step", "simulator_overruns");
   if (outcome == loop::LoopOutcome::kLockstepTimeout) {

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -51,6 +52,10 @@ class ReaderEndpoint {
   WaitResult wait(std::chrono::nanoseconds timeout) noexcept;
   std::size_t matched() const noexcept;
   bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const;
+  /// Calls `on_data` from Fast DDS's receive thread when samples arrive (empty: no callback).
+  /// Calls are serialized; once this returns, the previous callback is not running. Samples
+  /// already waiting get no call.
+  void set_on_data(std::function<void()> on_data);
   /// Triggered while an unread sample is there (for a WaitSet over several readers).
   eprosima::fastdds::dds::ReadCondition& unread_condition() noexcept;
 
