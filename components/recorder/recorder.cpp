@@ -60,6 +60,8 @@ constexpr auto kDrainGrace = std::chrono::seconds(1);
 // run.mcap's queue: messages the writer thread may lag behind (a few seconds of the five
 // topics at 1 kHz; each slot holds the largest type's CDR, about 3.2 kB).
 constexpr std::size_t kMcapQueueSlots = 4096;
+// How often a collector whose reader takes in its callback looks for the end of the run.
+constexpr auto kCallbackPoll = std::chrono::milliseconds(10);
 
 /// stdout lines for the launcher: whole lines, flushed, from any thread.
 void say(const char* format, ...) PGPC_PRINTF_FORMAT(1, 2);
@@ -75,9 +77,12 @@ void say(const char* format, ...) {
 }
 
 /// Takes every sample of one topic into the table (when there is one) and into run.mcap (when
-/// it is recorded) until `done` (one thread per Reader).
+/// it is recorded) until `done` (one thread per Reader). `in_callback` (lockstep): taken in Fast
+/// DDS's receive thread (dds::Reader::set_on_data) as each sample arrives, not by this thread
+/// after a WaitSet wake-up: four fewer thread wake-ups per sample on a machine the loop shares.
 template <typename T, typename R = dds::Reader<T>>
-void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atomic<bool>& done) {
+void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atomic<bool>& done,
+             bool in_callback = false) {
   T sample = dds::make_sample<T>();
   const auto take_all = [&] {
     while (reader.take(sample) == dds::TakeResult::kSample) {
@@ -88,6 +93,13 @@ void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atom
       if (mcap != nullptr) mcap->record(sample, received);
     }
   };
+  if constexpr (std::is_same_v<R, dds::Reader<T>>) {
+    if (in_callback) {
+      reader.set_on_data(take_all);
+      while (!done.load()) std::this_thread::sleep_for(kCallbackPoll);
+      reader.set_on_data({});
+    }
+  }
   while (!done.load()) {
     if (reader.wait(node::kPoll) == dds::WaitResult::kStopped) {
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -159,11 +171,14 @@ int run_recorder(node::Node& node) {
   node.ready();
 
   std::atomic<bool> done{false};
+  const bool in_callback = node.lockstep();
   std::thread threads[] = {
-      std::thread([&] { collect<ReferenceWindow>(references, &table, mcap.get(), done); }),
-      std::thread([&] { collect<DriveState>(states, &table, mcap.get(), done); }),
-      std::thread([&] { collect<GeneralizedForce>(forces, &table, mcap.get(), done); }),
-      std::thread([&] { collect<DriveCommand>(commands, &table, mcap.get(), done); }),
+      std::thread(
+          [&] { collect<ReferenceWindow>(references, &table, mcap.get(), done, in_callback); }),
+      std::thread([&] { collect<DriveState>(states, &table, mcap.get(), done, in_callback); }),
+      std::thread(
+          [&] { collect<GeneralizedForce>(forces, &table, mcap.get(), done, in_callback); }),
+      std::thread([&] { collect<DriveCommand>(commands, &table, mcap.get(), done, in_callback); }),
       std::thread([&] {
         collect<ComponentStatus, dds::StatusReaders>(statuses, nullptr, mcap.get(), done);
       })};
