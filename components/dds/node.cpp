@@ -4,9 +4,6 @@
 
 #include "config/json_text.hpp"
 
-#include <sched.h>
-#include <sys/mman.h>
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +20,7 @@
 #include <sstream>
 
 #include "config/config_node.hpp"
+#include "run/realtime.hpp"
 
 namespace pgpc::node {
 namespace {
@@ -132,6 +130,7 @@ int run(const Component& component, int argc, char** argv, const std::function<i
     return kExitFault;
   }
   DeployConfig deploy;
+  RealtimeApplied realtime_applied;
   try {
     deploy = load_deploy_config(cli.deploy_file);
   } catch (const std::exception& e) {
@@ -140,27 +139,37 @@ int run(const Component& component, int argc, char** argv, const std::function<i
   }
 
   if (component.realtime_priority && deploy.timing == TimingMode::kRealtime) {
-    sched_param param{};
-    param.sched_priority = kRealtimePriority;
-    if (::sched_setscheduler(0, SCHED_FIFO, &param) == 0) {
-      dds::log_info("realtime: SCHED_FIFO priority %d", kRealtimePriority);
+    const std::string unavailable = cpus_unavailable(deploy.realtime.loop_cpus(component.name));
+    if (!unavailable.empty()) {
+      dds::log_error("%s: realtime cpus: %s", deploy.source.c_str(), unavailable.c_str());
+      return kExitConfig;
+    }
+    // Before any other thread exists, so that Fast DDS's threads inherit the policy.
+    const RealtimeConfig& rt = deploy.realtime;
+    std::string why;
+    if (rt.priority == 0) {
+      dds::log_warn("realtime.priority: 0 in %s: normal scheduling", deploy.source.c_str());
+    } else if (set_fifo_priority(rt.priority, &why)) {
+      realtime_applied.fifo_priority = rt.priority;
+      dds::log_info("realtime: SCHED_FIFO priority %d", rt.priority);
     } else {
       dds::log_warn("realtime: no SCHED_FIFO priority (needs root or CAP_SYS_NICE): %s",
-                    std::strerror(errno));
+                    why.c_str());
     }
     // Memory locked: no page of the loop may be paged out and fault in (a major fault stalled
-    // the plant for 98 ms on a machine under memory pressure). Only where the lock limit
-    // allows all of it; MCL_FUTURE under a small limit would make later allocations fail.
-    rlimit limit{};
-    const bool unlimited =
-        ::getrlimit(RLIMIT_MEMLOCK, &limit) == 0 && limit.rlim_cur == RLIM_INFINITY;
-    if ((::geteuid() == 0 || unlimited) && ::mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-      dds::log_info("realtime: memory locked");
+    // the plant for 98 ms on a machine under memory pressure).
+    if (!rt.lock_memory) {
+      dds::log_warn("realtime.lock_memory: false in %s: a paged-out page can stall the loop",
+                    deploy.source.c_str());
+    } else if (lock_touched_memory(&why)) {
+      realtime_applied.memory_locked = true;
+      dds::log_info("realtime: memory locked as it is touched");
     } else {
-      dds::log_warn("realtime: memory not locked (needs root or an unlimited RLIMIT_MEMLOCK)");
+      dds::log_warn("realtime: memory not locked: %s", why.c_str());
     }
   }
   auto node = std::make_unique<Node>(component, std::move(cli), std::move(deploy));
+  node->realtime_applied_ = realtime_applied;
   int code = kExitOk;
   try {
     code = body(*node);
@@ -325,6 +334,19 @@ void Node::wait_for_peers_impl(const char* topic, std::size_t count,
 }
 
 void Node::ready() {
+  // The loop runs on this thread from here; Fast DDS's threads, made before, are not pinned.
+  if (component_.realtime_priority && deploy_.timing == TimingMode::kRealtime) {
+    const std::vector<int>& cpus = deploy_.realtime.loop_cpus(component_.name);
+    if (!cpus.empty()) {
+      try {
+        pin_this_thread(cpus);
+      } catch (const std::exception& e) {
+        throw ConfigError(deploy_.source + ": realtime cpus: " + e.what());
+      }
+      dds::log_info("realtime: loop thread on CPUs %s", cpu_list_json(cpus).c_str());
+    }
+    realtime_applied_.loop_cpus = this_thread_cpus();
+  }
   status().set_state(STATE_READY);
   configured_ = true;
   notify_own();
@@ -550,6 +572,18 @@ void Node::write_stats(int exit_code) const {
   out.add_json("dropped", count(status_ ? status_->dropped() : 0));
   out.add_json("deadline_misses", count(status_ ? status_->deadline_misses() : 0));
   out.append(stats_);
+  if (component_.realtime_priority && deploy_.timing == TimingMode::kRealtime) {
+    // What the realtime hygiene achieved (it may be refused without root), and the memory the
+    // process then holds: the resident set is what the lock on fault pins.
+    const MemoryFigures memory = memory_figures();
+    out.add_json(
+        "realtime",
+        "{\"fifo_priority\": " + std::to_string(realtime_applied_.fifo_priority) +
+            ", \"memory_locked\": " + (realtime_applied_.memory_locked ? "true" : "false") +
+            ", \"loop_cpus\": " + cpu_list_json(realtime_applied_.loop_cpus) +
+            ", \"vm_rss_kb\": " + std::to_string(memory.vm_rss_kb) +
+            ", \"vm_lck_kb\": " + std::to_string(memory.vm_lck_kb) + "}");
+  }
   if (status_reader_) out.add_json("status_impostors", count(status_reader_->impostors()));
   if (participant_) {
     // The UDP datagrams the RTPS validator passed on and dropped (by reason, the non-zero ones).

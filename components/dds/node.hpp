@@ -98,15 +98,20 @@ struct Component {
   const char* name;        ///< process name: log prefix, status key, stats file name
   const char* purpose;     ///< one or two lines for --help
   bool has_config = true;  ///< false: --config is refused (the recorder has no file of its own)
-  /// In realtime mode, run at SCHED_FIFO priority kRealtimePriority (every thread, Fast DDS's
-  /// included, inherits it) with memory locked, when the process may (root, CAP_SYS_NICE,
-  /// an unlimited RLIMIT_MEMLOCK); the loop processes do, the recorder does not.
+  /// In realtime mode, apply the deploy file's `realtime` hygiene (config/deploy_config.hpp,
+  /// run/realtime.hpp): SCHED_FIFO (every thread, Fast DDS's included, inherits it) and memory
+  /// locked as it is touched, when the process may (root, CAP_SYS_NICE, an unlimited
+  /// RLIMIT_MEMLOCK), and the loop thread pinned from ready() on. The loop processes do, the
+  /// recorder does not.
   bool realtime_priority = true;
 };
 
-/// SCHED_FIFO priority of the loop processes in realtime mode (1..99; below the kernel's own
-/// threaded interrupt handlers at 50).
-inline constexpr int kRealtimePriority = 40;
+/// What the realtime hygiene achieved, for the stats file's "realtime" entry.
+struct RealtimeApplied {
+  int fifo_priority = 0;  ///< 0: normal scheduling
+  bool memory_locked = false;
+  std::vector<int> loop_cpus;  ///< the loop thread's CPUs after ready()
+};
 
 struct CommandLine {
   std::string deploy_file;
@@ -300,6 +305,7 @@ class Node {
   bool running_ = false;
 
   StatsJson stats_;  ///< what the component added with stat(), in its order
+  RealtimeApplied realtime_applied_;
 };
 
 /// The lockstep hot path of a clock client in Fast DDS's receive thread: a sample is taken,

@@ -117,6 +117,21 @@ void expect_names(const BadCase& c, const std::string& output, const char* who) 
   }
 }
 
+TEST(BadConfig, ARealtimeCpuTheHostDoesNotHaveIsRefusedBeforeTheLoopStarts) {
+  ASSERT_EQ(missing_binaries(), "") << "not built";
+  TempDir dir("bad_realtime_cpu");
+  ProcessSweeper sweeper(dir.path());
+  DeployConfig deploy = load_deploy(source_path("tests/deploy/small_sim.yaml"));
+  deploy.timing = TimingMode::kRealtime;
+  deploy.realtime.process_cpus = {{"plant", {1023}}};  // syntactically right, on no host here
+  const std::string file = write_deploy_file(dir.file("deploy.yaml"), deploy, 124);
+  const std::string output = expect_refused(dir, sweeper, file, 124);
+  EXPECT_NE(output.find("realtime cpus"), std::string::npos) << output;
+  EXPECT_NE(output.find("[1023]"), std::string::npos) << output;
+  EXPECT_NE(output.find(file), std::string::npos) << output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("run/log.csv"))) << "a loop ran";
+}
+
 TEST(BadConfig, EveryFileOfTheCorpusIsRefusedByGpcOfflineAndByTheLauncher) {
   ASSERT_EQ(missing_binaries(), "") << "not built";
   const std::vector<BadCase> cases = corpus();

@@ -3,12 +3,15 @@
 // measured and reported, never asserted (STYLE.md: timing is measured, not asserted).
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "child_process.hpp"
+#include "run/realtime.hpp"
 #include "run_files.hpp"
 #include "system_run.hpp"
 
@@ -33,6 +36,9 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
 
   DeployConfig deploy = load_deploy(source_path("tests/deploy/small_sim.yaml"));
   deploy.timing = TimingMode::kRealtime;
+  // The clock owner's loop thread pinned to the last CPU, the others left to the scheduler.
+  const std::vector<int> all_cpus = this_thread_cpus();
+  deploy.realtime.process_cpus = {{"plant", {all_cpus.back()}}};
 
   // A deadline miss is the machine's doing (this shared VM stalls for tens of milliseconds now
   // and then), not the controller's: one held command costs about a micrometre against the
@@ -73,6 +79,22 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
       std::printf("[ DISTURBED ] attempt %d: %g deadline misses (error %g m): run again\n", attempt,
                   *misses, error.value_or(-1.0));
       continue;
+    }
+    // Realtime hygiene as the stats files report it: the plant's loop thread on its CPU, the
+    // controller's free; SCHED_FIFO and the memory lock where this process may (root).
+    const YAML::Node plant_rt =
+        json_at(load_json(dir.file(tag + "/plant_simulator.json")), "realtime");
+    const YAML::Node controller_rt =
+        json_at(load_json(dir.file(tag + "/gpc_controller.json")), "realtime");
+    ASSERT_TRUE(plant_rt && controller_rt) << "no realtime entry in the stats files";
+    EXPECT_EQ(plant_rt["loop_cpus"].as<std::vector<int>>(), std::vector<int>{all_cpus.back()});
+    EXPECT_EQ(controller_rt["loop_cpus"].as<std::vector<int>>(), all_cpus);
+    if (::geteuid() == 0) {
+      EXPECT_EQ(plant_rt["fifo_priority"].as<int>(), deploy.realtime.priority);
+      EXPECT_TRUE(plant_rt["memory_locked"].as<bool>());
+    }
+    if (const auto rss = number_at(plant_rt, "vm_rss_kb")) {
+      report_measurement("plant_vm_rss", *rss, "kB");
     }
     // A miss-free run: it must have completed, and track within twice the lockstep error.
     judged = true;

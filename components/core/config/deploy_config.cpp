@@ -2,7 +2,11 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "config/config_node.hpp"
 #include "config/xml_check.hpp"
@@ -33,7 +37,39 @@ std::string existing_file(const ConfigNode& node, const std::string& key) {
   if (!std::filesystem::is_regular_file(path, ec)) node.fail(key, "no such file: " + path);
   return path;
 }
+/// A CPU list: distinct CPU numbers in [0, 1023] (CPU_SETSIZE), at least one.
+std::vector<int> cpu_list(const ConfigNode& node, const std::string& key) {
+  if (!node.raw()[key].IsSequence()) node.fail(key, "expected a list of CPU numbers, e.g. [1]");
+  std::vector<int> cpus;
+  for (const std::string& text : node.texts(key)) {
+    std::size_t used = 0;
+    int cpu = -1;
+    try {
+      cpu = std::stoi(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != text.size() || cpu < 0 || cpu > 1023) {
+      node.fail(key, "'" + text + "' is not a CPU number in [0, 1023]");
+    }
+    if (std::find(cpus.begin(), cpus.end(), cpu) != cpus.end()) {
+      node.fail(key, "CPU " + text + " is listed twice");
+    }
+    cpus.push_back(cpu);
+  }
+  if (cpus.empty()) node.fail(key, "an empty CPU list; leave the key out to not pin");
+  return cpus;
+}
 }  // namespace
+
+const std::vector<int>& RealtimeConfig::loop_cpus(const std::string& component) const {
+  const std::string entry =
+      component == "plant_simulator" || component == "hardware_bridge" ? "plant" : component;
+  for (const auto& [name, list] : process_cpus) {
+    if (name == entry) return list;
+  }
+  return cpus;
+}
 
 DeployConfig load_deploy_config(const std::string& file) {
   const ConfigNode root = ConfigNode::load_file(file);
@@ -70,6 +106,18 @@ DeployConfig load_deploy_config(const std::string& file) {
   d.supervision.limit_hit_share =
       root.non_negative("limit_hit_share", d.supervision.limit_hit_share);
   if (d.supervision.limit_hit_share > 1.0) root.fail("limit_hit_share", "must be in [0, 1]");
+
+  if (root.has("realtime")) {
+    const ConfigNode r = root.child("realtime");
+    RealtimeConfig& rt = d.realtime;
+    rt.priority = r.integer("priority", rt.priority);
+    if (rt.priority < 0 || rt.priority > 98) {
+      r.fail("priority", "must be in [1, 98] (SCHED_FIFO), or 0 for normal scheduling");
+    }
+    rt.lock_memory = r.boolean("lock_memory", rt.lock_memory);
+    if (r.has("cpus")) rt.cpus = cpu_list(r, "cpus");
+    r.finish();
+  }
 
   const ConfigNode dds = root.child("dds");
   d.domain_id = dds.integer("domain_id");
@@ -142,6 +190,7 @@ DeployConfig load_deploy_config(const std::string& file) {
   const auto config_of = [&](const std::string& name) {
     const ConfigNode p = processes.child(name);
     const std::string path = existing_file(p, "config");
+    if (p.has("cpus")) d.realtime.process_cpus.emplace_back(name, cpu_list(p, "cpus"));
     return std::make_pair(p, path);
   };
   {

@@ -5,6 +5,7 @@
 // the launcher, so a run is described in exactly one place.
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "config/timing_mode.hpp"
@@ -44,6 +45,20 @@ struct SecurityConfig {
   std::string dir;      ///< resolved; required when enabled (checked by the DDS programs)
 };
 
+/// Realtime hygiene (deploy file key `realtime`; with `timing: realtime` only): the loop
+/// processes (not the recorder) run at SCHED_FIFO `priority` where permitted, lock the pages they
+/// touch (mlockall with MCL_ONFAULT: what the process uses, not every mapping it reserves), and
+/// pin their loop thread to a CPU list: `cpus` for every loop process, or `processes.<name>.cpus`
+/// for one (trajectory_planner, gpc_controller, drive_allocator, plant).
+struct RealtimeConfig {
+  int priority = 40;        ///< SCHED_FIFO priority, 1..98 (below the kernel's IRQ threads at 50)
+  bool lock_memory = true;  ///< false: pages may be swapped out (a major fault stalls the loop)
+  std::vector<int> cpus;    ///< every loop thread's CPUs; empty: not pinned
+  std::vector<std::pair<std::string, std::vector<int>>> process_cpus;  ///< per process entry
+  /// The loop thread's CPUs of a component (plant_simulator and hardware_bridge: `plant`).
+  const std::vector<int>& loop_cpus(const std::string& component) const;
+};
+
 struct DeployConfig {
   std::string name;
   std::string source;
@@ -51,6 +66,7 @@ struct DeployConfig {
   TimingMode timing = TimingMode::kLockstep;
   double command_timeout = 0.05;  ///< realtime: no command for this long -> safe state [s]
   SupervisionConfig supervision;
+  RealtimeConfig realtime;
   std::string robot;  ///< robot description file
   // DDS
   int domain_id = 0;

@@ -81,6 +81,13 @@ case("deploy_discovery_peer_not_ipv4", {},
 case("deploy_discovery_server_port_zero", {},
      replace(D, "  transport: shm\n", "  transport: udp\n  discovery: {mode: server, server: '127.0.0.1:0'}\n")
      + "security: {enabled: false}\n", "deploy.yaml", "server", "port")
+case("deploy_realtime_cpu_not_a_number", {}, D + "realtime: {cpus: [one]}\n",
+     "deploy.yaml", "cpus", "not a CPU number")
+case("deploy_realtime_priority_above_98", {}, D + "realtime: {priority: 99}\n",
+     "deploy.yaml", "priority", "[1, 98]")
+case("deploy_process_cpus_listed_twice", {},
+     replace(D, "component: plant_simulator,", "component: plant_simulator, cpus: [0, 0],"),
+     "deploy.yaml", "cpus", "listed twice")
 case("deploy_two_documents", {}, D + "---\nname: second\n", "deploy.yaml", "", "document")
 case("deploy_plant_component_unknown", {}, replace(D, "component: plant_simulator", "component: teleporter"),
      "deploy.yaml", "component", "")

@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "run/realtime.hpp"
+
 namespace pgpc::it {
 
 std::string source_dir() { return PGPC_SOURCE_DIR; }
@@ -74,6 +76,10 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
     << ", orientation: " << number(d.supervision.orientation_window)
     << ", time: " << number(d.supervision.following_error_time) << "}\n"
     << "limit_hit_share: " << number(d.supervision.limit_hit_share) << "\n"
+    << "realtime: {priority: " << d.realtime.priority
+    << ", lock_memory: " << (d.realtime.lock_memory ? "true" : "false");
+  if (!d.realtime.cpus.empty()) y << ", cpus: " << cpu_list_json(d.realtime.cpus);
+  y << "}\n"
     << "dds:\n"
     << "  domain_id: " << domain << "\n"
     << "  qos_profiles: " << quoted(d.qos_profiles) << "\n"
@@ -94,11 +100,19 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
   } else {
     y << "security: {enabled: false}\n";
   }
+  const auto cpus = [&d](const char* entry) {
+    for (const auto& [name, list] : d.realtime.process_cpus) {
+      if (name == entry) return ", cpus: " + cpu_list_json(list);
+    }
+    return std::string();
+  };
   y << "processes:\n"
-    << "  trajectory_planner: {config: " << quoted(d.trajectory) << "}\n"
-    << "  gpc_controller: {config: " << quoted(d.controller) << "}\n"
-    << "  drive_allocator: {config: " << quoted(d.allocator) << "}\n"
-    << "  plant: {component: " << to_string(d.plant_component) << ", config: " << quoted(d.plant);
+    << "  trajectory_planner: {config: " << quoted(d.trajectory) << cpus("trajectory_planner")
+    << "}\n"
+    << "  gpc_controller: {config: " << quoted(d.controller) << cpus("gpc_controller") << "}\n"
+    << "  drive_allocator: {config: " << quoted(d.allocator) << cpus("drive_allocator") << "}\n"
+    << "  plant: {component: " << to_string(d.plant_component) << ", config: " << quoted(d.plant)
+    << cpus("plant");
   if (!d.stand_in_component.empty()) {
     y << ", stand_in: {component: " << d.stand_in_component
       << ", config: " << quoted(d.stand_in_config) << "}";
