@@ -5,6 +5,8 @@ include(GoogleTest)
 # Not usable under the sanitizers, which own malloc themselves.
 add_library(pgpc_test_support STATIC support/malloc_counter.cpp)
 target_include_directories(pgpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+# For dds/fastdds_call.hpp only (header only, no Fast DDS): allocations inside Fast DDS calls.
+target_include_directories(pgpc_test_support PRIVATE ${PROJECT_SOURCE_DIR}/components)
 pgpc_warnings(pgpc_test_support)
 
 add_subdirectory(unit)

@@ -21,6 +21,7 @@
 
 #include "dds/detail/participant_impl.hpp"
 #include "dds/detail/stop_condition.hpp"
+#include "dds/fastdds_call.hpp"
 #include "dds/shutdown.hpp"
 
 namespace pgpc::dds {
@@ -132,6 +133,7 @@ WriterEndpoint::WriterEndpoint(Participant& participant, const TopicDescriptor& 
 WriterEndpoint::~WriterEndpoint() { impl_->publisher->delete_datawriter(impl_->writer); }
 
 bool WriterEndpoint::write(const void* sample) noexcept {
+  const FastDdsCall call;
   // DataWriter::write takes void* but only reads the sample.
   return impl_->writer->write(const_cast<void*>(sample));
 }
@@ -218,6 +220,7 @@ ReaderEndpoint::~ReaderEndpoint() {
 }
 
 TakeResult ReaderEndpoint::take(void* sample) noexcept {
+  const FastDdsCall call;
   for (;;) {
     const ReturnCode_t rc = impl_->reader->take_next_sample(sample, &impl_->info);
     if (rc == ReturnCode_t::RETCODE_NO_DATA) return TakeResult::kNoData;
@@ -229,7 +232,10 @@ TakeResult ReaderEndpoint::take(void* sample) noexcept {
 
 WaitResult ReaderEndpoint::wait(std::chrono::nanoseconds timeout) noexcept {
   if (stop_requested()) return WaitResult::kStopped;
-  const ReturnCode_t rc = impl_->wait_set.wait(impl_->active, to_duration(timeout));
+  const ReturnCode_t rc = [&] {
+    const FastDdsCall call;
+    return impl_->wait_set.wait(impl_->active, to_duration(timeout));
+  }();
   if (stop_requested()) return WaitResult::kStopped;
   if (rc == ReturnCode_t::RETCODE_TIMEOUT) return WaitResult::kTimeout;
   if (rc != ReturnCode_t::RETCODE_OK) return WaitResult::kError;

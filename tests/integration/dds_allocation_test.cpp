@@ -1,5 +1,6 @@
 // The hot path of a consumer, wait() then take() into a sample preallocated by make_sample(),
-// allocates nothing once warm. The writer side is measured and reported, not asserted.
+// allocates nothing once warm, Fast DDS included. The writer side allocates nothing outside
+// DataWriter::write; what Fast DDS allocates inside it is measured and reported.
 //
 // MallocCounter counts the whole process, Fast DDS's own threads included, so each counted
 // window starts only after the writer saw the reader's acknowledgment: no traffic is then in
@@ -58,6 +59,7 @@ TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWar
   std::size_t wait_allocations = 0;
   std::size_t take_allocations = 0;
   std::size_t write_allocations = 0;
+  std::size_t write_own_allocations = 0;
   for (std::uint64_t k = 0; k < kWarmUp + kMeasured; ++k) {
     const bool measured = k >= kWarmUp;
     sent.sample(k);
@@ -66,6 +68,7 @@ TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWar
       pgpc::test::MallocCounter counter;
       ASSERT_TRUE(writer.write(sent));
       if (measured) write_allocations += counter.count();
+      if (measured) write_own_allocations += counter.own_count();
     }
     ASSERT_TRUE(writer.wait_for_acknowledgments(5000ms)) << "sample " << k;
     WaitResult waited = WaitResult::kTimeout;
@@ -89,6 +92,8 @@ TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWar
   }
   EXPECT_EQ(take_allocations, 0u) << "over " << kMeasured << " takes";
   EXPECT_EQ(wait_allocations, 0u) << "over " << kMeasured << " waits";
+  EXPECT_EQ(write_own_allocations, 0u)
+      << "over " << kMeasured << " writes, outside DataWriter::write";
   std::cout << "[ info     ] " << to_string(GetParam().transport) << ": write() allocated "
             << write_allocations << " times over " << kMeasured << " samples\n";
   RecordProperty("write_allocations", static_cast<int>(write_allocations));

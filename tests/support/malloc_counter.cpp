@@ -2,6 +2,8 @@
 
 #include <cstdlib>
 
+#include "dds/fastdds_call.hpp"
+
 // glibc exports its allocator under __libc_* names; defining malloc & co. in the executable
 // interposes them for the whole process, so every allocation passes through here.
 #if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
@@ -13,9 +15,13 @@ namespace {
 // allocate on their own threads meanwhile; those are not the step's allocations. Plain
 // thread_local integers live in the executable's static TLS, so reading them never allocates.
 thread_local std::size_t t_allocations = 0;
+thread_local std::size_t t_fastdds_allocations = 0;  // of t_allocations, inside Fast DDS calls
 thread_local int t_active = 0;
 inline void note_allocation() {
-  if (t_active > 0) ++t_allocations;
+  if (t_active > 0) {
+    ++t_allocations;
+    if (pgpc::dds::t_fastdds_call_depth > 0) ++t_fastdds_allocations;
+  }
 }
 }  // namespace
 
@@ -66,8 +72,11 @@ bool malloc_counting_available() {
 #endif
 }
 
-MallocCounter::MallocCounter() : start_(t_allocations) { ++t_active; }
+MallocCounter::MallocCounter() : start_(t_allocations), fastdds_start_(t_fastdds_allocations) {
+  ++t_active;
+}
 MallocCounter::~MallocCounter() { --t_active; }
 std::size_t MallocCounter::count() const { return t_allocations - start_; }
+std::size_t MallocCounter::fastdds_count() const { return t_fastdds_allocations - fastdds_start_; }
 
 }  // namespace pgpc::test

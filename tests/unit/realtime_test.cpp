@@ -107,15 +107,12 @@ TEST(RealtimeDeploy, BadValuesAreRefusedNamingTheKey) {
     const char* yaml;
     const char* named;
   };
-  for (const Case& c : {Case{"realtime: {cpus: [-1]}\n", "cpus"},
-                        Case{"realtime: {cpus: [1024]}\n", "cpus"},
-                        Case{"realtime: {cpus: [0, 0]}\n", "listed twice"},
-                        Case{"realtime: {cpus: []}\n", "empty"},
-                        Case{"realtime: {cpus: 1}\n", "list of CPU numbers"},
-                        Case{"realtime: {cpus: [1.5]}\n", "1.5"},
-                        Case{"realtime: {priority: 99}\n", "priority"},
-                        Case{"realtime: {priority: -1}\n", "priority"},
-                        Case{"realtime: {cpu: [0]}\n", "cpu"}}) {
+  for (const Case& c :
+       {Case{"realtime: {cpus: [-1]}\n", "cpus"}, Case{"realtime: {cpus: [1024]}\n", "cpus"},
+        Case{"realtime: {cpus: [0, 0]}\n", "listed twice"}, Case{"realtime: {cpus: []}\n", "empty"},
+        Case{"realtime: {cpus: 1}\n", "list of CPU numbers"},
+        Case{"realtime: {cpus: [1.5]}\n", "1.5"}, Case{"realtime: {priority: 99}\n", "priority"},
+        Case{"realtime: {priority: -1}\n", "priority"}, Case{"realtime: {cpu: [0]}\n", "cpu"}}) {
     SCOPED_TRACE(c.yaml);
     const std::string why = refusal(write_deploy("realtime_bad", c.yaml));
     EXPECT_NE(why.find(c.named), std::string::npos) << why;
