@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <string>
 
 #include "config/deploy_config.hpp"
@@ -15,18 +14,7 @@ namespace {
 using test::source_path;
 
 std::string write_deploy(const std::string& name, const std::string& security_yaml) {
-  const std::string file = ::testing::TempDir() + name + ".yaml";
-  std::ofstream out(file);
-  out << "name: " << name << "\nTs: 0.01\n"
-      << "robot: " << source_path("config/robots/planar_4rrr_small.yaml") << "\n"
-      << "dds: {domain_id: 0, qos_profiles: " << source_path("deploy/qos/profiles.xml") << "}\n"
-      << security_yaml << "processes:\n"
-      << "  trajectory_planner: {config: " << source_path("config/trajectories/small_short.yaml")
-      << "}\n"
-      << "  gpc_controller: {config: " << source_path("config/controllers/fig3a.yaml") << "}\n"
-      << "  drive_allocator: {config: " << source_path("config/controllers/fig3a.yaml") << "}\n"
-      << "  plant: {config: " << source_path("config/plants/ideal.yaml") << "}\n";
-  return file;
+  return test::write_small_deploy(name, security_yaml);
 }
 
 TEST(DeploySecurity, IsOnByDefaultEvenWithoutTheKey) {

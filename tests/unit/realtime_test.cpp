@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -16,22 +15,9 @@
 namespace pgpc {
 namespace {
 
-using test::source_path;
-
 std::string write_deploy(const std::string& name, const std::string& realtime_yaml,
                          const std::string& plant_extra = "") {
-  const std::string file = ::testing::TempDir() + name + ".yaml";
-  std::ofstream out(file);
-  out << "name: " << name << "\nTs: 0.01\ntiming: realtime\n"
-      << "robot: " << source_path("config/robots/planar_4rrr_small.yaml") << "\n"
-      << "dds: {domain_id: 0, qos_profiles: " << source_path("deploy/qos/profiles.xml") << "}\n"
-      << realtime_yaml << "processes:\n"
-      << "  trajectory_planner: {config: " << source_path("config/trajectories/small_short.yaml")
-      << "}\n"
-      << "  gpc_controller: {config: " << source_path("config/controllers/fig3a.yaml") << "}\n"
-      << "  drive_allocator: {config: " << source_path("config/controllers/fig3a.yaml") << "}\n"
-      << "  plant: {config: " << source_path("config/plants/ideal.yaml") << plant_extra << "}\n";
-  return file;
+  return test::write_small_deploy(name, "timing: realtime\n" + realtime_yaml, plant_extra);
 }
 
 std::string refusal(const std::string& file) {
