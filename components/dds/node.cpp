@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "config/config_node.hpp"
+#include "run/loop_pass.hpp"
 #include "run/realtime.hpp"
 
 namespace pgpc::node {
@@ -584,6 +585,16 @@ void Node::write_stats(int exit_code) const {
             ", \"vm_rss_kb\": " + std::to_string(memory.vm_rss_kb) +
             ", \"vm_lck_kb\": " + std::to_string(memory.vm_lck_kb) + "}");
   }
+  if (pgpc_loop_allocations != nullptr) {
+    // The allocation-counting build (run/loop_pass.hpp): allocations in the loop passes after
+    // each thread's warm-up, the project's own and Fast DDS's.
+    unsigned long long own = 0;
+    unsigned long long fastdds = 0;
+    pgpc_loop_allocations(&own, &fastdds);
+    out.add_json("loop_allocations",
+                 "{\"own\": " + std::to_string(own) + ", \"fastdds\": " + std::to_string(fastdds) +
+                     ", \"warm_up_passes_per_thread\": " + std::to_string(kLoopWarmUpPasses) + "}");
+  }
   if (status_reader_) out.add_json("status_impostors", count(status_reader_->impostors()));
   if (participant_) {
     // The UDP datagrams the RTPS validator passed on and dropped (by reason, the non-zero ones).
@@ -624,6 +635,7 @@ void LockstepRelay::drain() noexcept {
   while (dirty_.exchange(false)) {
     if (handed_ || finished_ || failure_) continue;  // serve() runs `work` after publishing
     try {
+      const LoopPass pass;
       if (!work_()) {
         handed_ = true;
         wake_.notify_one();

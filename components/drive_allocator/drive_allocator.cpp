@@ -24,6 +24,7 @@
 #include "dds/node.hpp"
 #include "dds/node_message.hpp"
 #include "robot/robot_config.hpp"
+#include "run/loop_pass.hpp"
 
 namespace pgpc {
 namespace {
@@ -143,6 +144,7 @@ int run_allocator(node::Node& node) {
     const WaitResult waited = forces.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(forces.matched(), forces.topic_name());
     if (waited != WaitResult::kReady) continue;
+    const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
     while (forces.take(force) == TakeResult::kSample) {
       if (!allocate()) continue;
       node.publish(commands, command);

@@ -34,6 +34,7 @@
 #include "dds/node_message.hpp"
 #include "reference_ring.hpp"
 #include "robot/robot_config.hpp"
+#include "run/loop_pass.hpp"
 
 namespace pgpc {
 namespace {
@@ -187,6 +188,7 @@ int run_controller(node::Node& node) {
     const WaitResult waited = states.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
     if (waited != WaitResult::kReady) continue;
+    const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
     while (states.take(state) == TakeResult::kSample) {
       if (!check_state()) continue;
       const std::uint64_t k = state.sample();

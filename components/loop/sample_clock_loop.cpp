@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "run/loop_pass.hpp"
+
 namespace pgpc::loop {
 
 using ull = unsigned long long;
@@ -143,6 +145,7 @@ LoopOutcome SampleClockLoop::run_realtime(Clock& clock, DriveBackend& backend, L
   last_command_ns_ = t0;
   backend.start(t0);
   for (std::uint64_t k = 0; k < config_.samples; ++k) {
+    const LoopPass pass;  // run/loop_pass.hpp
     stats_.last_sample = k;
     std::int64_t t_k = t0 + static_cast<std::int64_t>(k) * Ts;
     if (!clock.sleep_until(t_k)) return LoopOutcome::kStopped;

@@ -23,6 +23,7 @@
 #include "dds/node.hpp"
 #include "dds/node_message.hpp"
 #include "robot/robot_config.hpp"
+#include "run/loop_pass.hpp"
 #include "trajectory/trajectory.hpp"
 #include "trajectory/trajectory_config.hpp"
 
@@ -79,6 +80,7 @@ int run_planner(node::Node& node) {
     const WaitResult waited = states.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
     if (waited != WaitResult::kReady) continue;
+    const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
     while (states.take(state) == TakeResult::kSample) {
       const std::uint64_t k = state.sample();
       if (k < next_state || k > K || !valid_sequence(state.q1(), m) ||

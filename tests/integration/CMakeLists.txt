@@ -49,12 +49,39 @@ foreach(program trajectory_planner gpc_controller drive_allocator plant_simulato
   endif()
 endforeach()
 
+# The loop processes again, linked with the allocation counter (tests/support/malloc_counter.cpp,
+# which interposes malloc and defines pgpc_loop_allocations(): run/loop_pass.hpp), into
+# bin/counted/ under their own names, so that the launcher runs them with --bin bin/counted
+# (LoopAllocation.*). gpc_offline and the recorder there are links to the shipped ones.
+add_library(pgpc_loop_allocation_counter OBJECT ${PROJECT_SOURCE_DIR}/tests/support/malloc_counter.cpp)
+target_include_directories(pgpc_loop_allocation_counter PRIVATE ${PROJECT_SOURCE_DIR}/components
+                           ${PROJECT_SOURCE_DIR}/tests/support)
+pgpc_warnings(pgpc_loop_allocation_counter)
+set(pgpc_counted_bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/counted)
+foreach(program trajectory_planner gpc_controller drive_allocator plant_simulator)
+  get_target_property(sources ${program} SOURCES)
+  get_target_property(source_dir ${program} SOURCE_DIR)
+  get_target_property(libraries ${program} LINK_LIBRARIES)
+  list(TRANSFORM sources PREPEND ${source_dir}/)
+  add_executable(counted_${program} ${sources} $<TARGET_OBJECTS:pgpc_loop_allocation_counter>)
+  target_link_libraries(counted_${program} PRIVATE ${libraries})
+  set_target_properties(counted_${program} PROPERTIES OUTPUT_NAME ${program}
+                        RUNTIME_OUTPUT_DIRECTORY ${pgpc_counted_bin})
+  pgpc_warnings(counted_${program})
+  list(APPEND pgpc_process_test_programs counted_${program})
+endforeach()
+file(MAKE_DIRECTORY ${pgpc_counted_bin})
+foreach(program gpc_offline recorder)
+  file(CREATE_LINK ../${program} ${pgpc_counted_bin}/${program} SYMBOLIC)
+endforeach()
+
 # Lockstep runs (deterministic whatever the load): may run in parallel with anything. The RTPS
 # attack tests (rtps_attack*_test.cpp) use domains 150-159 and their UDP ports (7400 + 250 d ..
 # 7429 + 250 d); the DDS Security tests (security_test.cpp) domains 200-219.
 add_executable(pgpc_process_tests
   lockstep_test.cpp malformed_command_test.cpp bad_config_test.cpp two_hosts_test.cpp
-  supervision_test.cpp rtps_attack_test.cpp security_test.cpp mcap_test.cpp)
+  supervision_test.cpp rtps_attack_test.cpp security_test.cpp mcap_test.cpp
+  loop_allocation_test.cpp)
 # Realtime runs: their timing depends on the CPU being free, so ctest runs them alone.
 add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp durability_test.cpp
   rtps_attack_realtime_test.cpp)

@@ -1,8 +1,10 @@
 #include "malloc_counter.hpp"
 
+#include <atomic>
 #include <cstdlib>
 
 #include "dds/fastdds_call.hpp"
+#include "run/loop_pass.hpp"
 
 // glibc exports its allocator under __libc_* names; defining malloc & co. in the executable
 // interposes them for the whole process, so every allocation passes through here.
@@ -17,10 +19,17 @@ namespace {
 thread_local std::size_t t_allocations = 0;
 thread_local std::size_t t_fastdds_allocations = 0;  // of t_allocations, inside Fast DDS calls
 thread_local int t_active = 0;
+// Inside the loop passes of the counting build's processes (run/loop_pass.hpp), every thread.
+std::atomic<unsigned long long> g_loop_own{0};
+std::atomic<unsigned long long> g_loop_fastdds{0};
 inline void note_allocation() {
+  const bool in_fastdds = pgpc::dds::t_fastdds_call_depth > 0;
   if (t_active > 0) {
     ++t_allocations;
-    if (pgpc::dds::t_fastdds_call_depth > 0) ++t_fastdds_allocations;
+    if (in_fastdds) ++t_fastdds_allocations;
+  }
+  if (pgpc::t_loop_pass_depth > 0 && pgpc::t_loop_passes > pgpc::kLoopWarmUpPasses) {
+    (in_fastdds ? g_loop_fastdds : g_loop_own).fetch_add(1, std::memory_order_relaxed);
   }
 }
 }  // namespace
@@ -61,6 +70,11 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t size) {
 }
 }
 #endif
+
+extern "C" void pgpc_loop_allocations(unsigned long long* own, unsigned long long* fastdds) {
+  *own = g_loop_own.load(std::memory_order_relaxed);
+  *fastdds = g_loop_fastdds.load(std::memory_order_relaxed);
+}
 
 namespace pgpc::test {
 

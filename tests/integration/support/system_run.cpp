@@ -42,7 +42,7 @@ std::unique_ptr<ChildProcess> start_launcher(const LaunchOptions& o, const std::
                                    source_path("deploy/launch"),
                                    o.deploy,
                                    "--bin",
-                                   bin_dir(),
+                                   o.bin.empty() ? bin_dir() : o.bin,
                                    "--out",
                                    o.out_dir,
                                    "--domain",

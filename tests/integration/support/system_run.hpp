@@ -32,6 +32,8 @@ struct LaunchOptions {
   /// The test's limit: after this the launcher's group and the sweeper's processes are killed.
   std::chrono::seconds wait = std::chrono::seconds(120);
   std::vector<std::string> extra_args;
+  /// The launcher's --bin; empty: the build's bin directory.
+  std::string bin;
 };
 
 /// python3 deploy/launch DEPLOY --bin BIN --out OUT --domain N --timeout T --no-progress, with
