@@ -24,7 +24,9 @@ Percentiles percentiles(std::vector<double> values) {
   if (values.empty()) return p;
   std::sort(values.begin(), values.end());
   p.p50 = at_sorted(values, 0.5);
+  p.p90 = at_sorted(values, 0.9);
   p.p99 = at_sorted(values, 0.99);
+  p.p999 = at_sorted(values, 0.999);
   p.max = values.back();
   return p;
 }

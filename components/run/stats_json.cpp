@@ -6,7 +6,8 @@
 namespace pgpc {
 
 std::string percentiles_json(const Percentiles& p) {
-  return "{\"p50_us\": " + json_number(p.p50) + ", \"p99_us\": " + json_number(p.p99) +
+  return "{\"p50_us\": " + json_number(p.p50) + ", \"p90_us\": " + json_number(p.p90) +
+         ", \"p99_us\": " + json_number(p.p99) + ", \"p99_9_us\": " + json_number(p.p999) +
          ", \"max_us\": " + json_number(p.max) + "}";
 }
 

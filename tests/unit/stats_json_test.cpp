@@ -20,7 +20,9 @@ TEST(Percentiles, AreNearestRankAndZeroWhenEmpty) {
   EXPECT_EQ(percentile(v, 1.0), 5.0);
   const Percentiles p = percentiles(v);
   EXPECT_EQ(p.p50, 3.0);
+  EXPECT_EQ(p.p90, 5.0);
   EXPECT_EQ(p.p99, 5.0);
+  EXPECT_EQ(p.p999, 5.0);
   EXPECT_EQ(p.max, 5.0);
   const Percentiles none = percentiles({});
   EXPECT_EQ(none.p50, 0.0);
@@ -34,14 +36,15 @@ TEST(StatsJson, WritesOneKeyALineInTheOrderAdded) {
   StatsJson s;
   s.add_string("name", "plant_simulator");
   s.add_json("exit_code", "0");
-  s.add("loop_latency", Percentiles{10.0, 20.0, 30.0});
+  s.add("loop_latency", Percentiles{10.0, 15.0, 20.0, 25.0, 30.0});
   s.add("not_finite", std::numeric_limits<double>::quiet_NaN());
   s.append(inner);
   EXPECT_EQ(s.text(),
             "{\n"
             "  \"name\": \"plant_simulator\",\n"
             "  \"exit_code\": 0,\n"
-            "  \"loop_latency\": {\"p50_us\": 10, \"p99_us\": 20, \"max_us\": 30},\n"
+            "  \"loop_latency\": {\"p50_us\": 10, \"p90_us\": 15, \"p99_us\": 20, \"p99_9_us\": "
+            "25, \"max_us\": 30},\n"
             "  \"not_finite\": null,\n"
             "  \"after\": 2.5\n"
             "}\n");
