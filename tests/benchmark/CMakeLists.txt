@@ -13,3 +13,9 @@ target_link_libraries(core_counts PRIVATE pgpc_core)
 target_include_directories(core_counts PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../support)
 target_compile_definitions(core_counts PRIVATE PGPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 pgpc_warnings(core_counts)
+
+# The sample loop's transport floor: the same three-process chain over raw loopback UDP
+# (udp_chain.cpp says how), run beside the DDS loop by loop_floor.py (`deploy/run bench loop`).
+add_executable(udp_chain udp_chain.cpp)
+target_link_libraries(udp_chain PRIVATE pgpc_run)
+pgpc_warnings(udp_chain)
