@@ -19,3 +19,11 @@ pgpc_warnings(core_counts)
 add_executable(udp_chain udp_chain.cpp)
 target_link_libraries(udp_chain PRIVATE pgpc_run)
 pgpc_warnings(udp_chain)
+# A cheap check that udp_chain's three processes run and write valid JSON (200 samples at
+# Ts = 10 ms, about 3 s). No time is judged; not in the realtime set (deploy/run's REALTIME_TESTS).
+find_program(PGPC_BENCH_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+add_test(NAME UdpChain.RunsThreeProcessesAndWritesValidJson
+         COMMAND ${PGPC_BENCH_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/udp_chain_test.py
+                 ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(UdpChain.RunsThreeProcessesAndWritesValidJson PROPERTIES
+                     LABELS benchmark TIMEOUT 60)
