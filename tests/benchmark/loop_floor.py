@@ -447,7 +447,9 @@ def main():
             sys.exit(f"loop_floor: no {name} in {args.bin} (build first, or pass --bin)")
 
     doc = {"benchmark": "loop_floor (tests/benchmark/loop_floor.py, issue 15)",
-           "command": " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:]),
+           # deploy/run names its own command line; run directly, this script's.
+           "command": os.environ.get("PGPC_INVOKED_AS") or
+           " ".join([os.path.relpath(sys.argv[0], ROOT)] + sys.argv[1:]),
            "started_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
            "machine": machine("start")}
     controller_us, allocator_us, bench_cmd = (None, None, None)
