@@ -420,7 +420,8 @@ def main():
     default_bin = os.path.join(os.environ.get("PGPC_BUILD_DIR", os.path.join(ROOT, "build")),
                                "bin")
     parser.add_argument("--bin", default=default_bin, help="the built programs (build/bin)")
-    parser.add_argument("--out", default=os.path.join(ROOT, "results", "bench", "loop.json"))
+    parser.add_argument("--out", default=os.path.join(ROOT, "results", "bench", "loop.json"),
+                        help="the figures (default results/bench/loop.json)")
     parser.add_argument("--rounds", type=int, default=3, help="rounds (default 3)")
     parser.add_argument("--repeat-trajectory", type=int, default=1,
                         help="realtime runs fly the default trajectory this many times "
