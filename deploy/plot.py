@@ -656,7 +656,7 @@ def fig_sqrt_j(run):
 
 # -- latency
 
-PCT_KEY = re.compile(r"^(p\d+(\.\d+)?|max|min|mean|median|avg)(_us)?$")
+PCT_KEY = re.compile(r"^(p\d+([._]\d+)?|max|min|mean|median|avg)(_us)?$")  # p99_9_us: p99.9
 
 
 def percentile_dicts(obj, path=""):
@@ -666,7 +666,8 @@ def percentile_dicts(obj, path=""):
         vals = {k: v for k, v in obj.items() if isinstance(k, str) and PCT_KEY.match(k)
                 and isinstance(v, (int, float)) and not isinstance(v, bool)}
         if len(vals) >= 2:
-            found.append((path, {k.replace("_us", ""): float(v) for k, v in vals.items()}))
+            found.append((path, {k[:-3].replace("_", ".") if k.endswith("_us") else k: float(v)
+                                 for k, v in vals.items()}))
         for k, v in obj.items():
             if k == "summary":
                 continue
