@@ -302,13 +302,13 @@ class Chain {
     }
   }
 
-  int run() {
+  /// The role's loop; a RunError names what failed.
+  void run() {
     if (o_.role == Role::kOwner) {
       run_owner();
     } else {
       run_stand_in();
     }
-    return 0;
   }
 
   StatsJson stats() const {
@@ -554,7 +554,7 @@ int main(int argc, char** argv) {
   }
   int code = 0;
   try {
-    code = chain->run();
+    chain->run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "udp_chain %s: %s\n", role, e.what());
     code = 1;

@@ -30,6 +30,17 @@ TEST(Percentiles, AreNearestRankAndZeroWhenEmpty) {
   EXPECT_EQ(percentile({}, 0.5), 0.0);
 }
 
+TEST(Percentiles, TailRanksAreNearestRankOfTheSortedValues) {
+  std::vector<double> v;
+  for (int i = 1001; i >= 1; --i) v.push_back(i);  // 1..1001, reversed: rank r holds r + 1
+  const Percentiles p = percentiles(v);
+  EXPECT_EQ(p.p50, 501.0);    // rank round(0.5 * 1000)
+  EXPECT_EQ(p.p90, 901.0);    // rank 900
+  EXPECT_EQ(p.p99, 991.0);    // rank 990
+  EXPECT_EQ(p.p999, 1000.0);  // rank 999
+  EXPECT_EQ(p.max, 1001.0);
+}
+
 TEST(StatsJson, WritesOneKeyALineInTheOrderAdded) {
   StatsJson inner;
   inner.add("after", 2.5);
