@@ -40,6 +40,7 @@ import json
 import os
 import platform
 import random
+import resource
 import shutil
 import socket
 import statistics
@@ -49,6 +50,9 @@ import tempfile
 import time
 
 import yaml
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import loop_latency  # noqa: E402  (its CPU sampler of the component processes)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PERCENTILES = ["p50_us", "p90_us", "p99_us", "p99_9_us", "max_us"]
@@ -178,13 +182,19 @@ def run_dds(bin_dir, deploy, out_dir, domain, timeout_s):
     started = time.monotonic()
     marks = {}
     lines = []
+    sampler = loop_latency.CpuSampler(out_dir)  # utime + stime of each component, every 50 ms
+    sampler.start()
+    at_ready = {}
     with subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                           stderr=subprocess.STDOUT, text=True) as proc:
         for line in proc.stdout:
             lines.append(line.rstrip("\n"))
-            if "processes READY" in line:
-                marks.setdefault("ready_s", time.monotonic() - started)
+            if "processes READY" in line and "ready_s" not in marks:
+                marks["ready_s"] = time.monotonic() - started
+                at_ready = dict(sampler.cpu)  # start-up's CPU, taken off below
         code = proc.wait()
+    sampler.stop.set()
+    sampler.join()
     plant = read_json(os.path.join(out_dir, "plant_simulator.json")) or {}
     run = read_json(os.path.join(out_dir, "run.json")) or {}
     samples = plant.get("samples")
@@ -207,6 +217,11 @@ def run_dds(bin_dir, deploy, out_dir, domain, timeout_s):
         "samples_per_s": plant.get("samples_per_s"),
         "start_up_s": round(marks["ready_s"], 3) if "ready_s" in marks else None,
         "start_attempts": run.get("start_attempts"),
+        # CPU per sample and process from "all READY" to its exit (the last reading, every
+        # 50 ms, less the reading at READY): the loop's, without the start-up's handshakes.
+        "cpu_us_per_sample": {
+            name: round(1e6 * (sampler.cpu[name] - at_ready.get(name, 0.0)) / samples, 1)
+            for name in loop_latency.NAMES if name in sampler.cpu and samples} or None,
     }
     if not result["loop_latency_us"]:
         result["launcher_tail"] = lines[-15:]
@@ -260,6 +275,7 @@ def run_udp(bin_dir, out_dir, samples, Ts, spin_us, allocator_spin_us, timeout_s
         }
         procs = {}
         logs = {}
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         try:
             for role in ("controller", "allocator", "owner"):
                 logs[role] = open(os.path.join(out_dir, f"{role}.log"), "w", encoding="utf-8")
@@ -282,6 +298,7 @@ def run_udp(bin_dir, out_dir, samples, Ts, spin_us, allocator_spin_us, timeout_s
                 stop(proc)
             for f in logs.values():
                 f.close()
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
         if codes["owner"] != 2 and codes["controller"] != 2 and codes["allocator"] != 2:
             break
         log(f"udp_chain: a set-up failure (exit 2) at port {base}, attempt {attempt + 1}")
@@ -302,6 +319,11 @@ def run_udp(bin_dir, out_dir, samples, Ts, spin_us, allocator_spin_us, timeout_s
         "sched": owner.get("sched"),
         "memory_locked": bool(owner.get("memory_locked")),
         "invalid_datagrams": owner.get("invalid_datagrams"),
+        # The three processes together (the only children reaped in that window), start-up
+        # included; the stand-ins' spin is in it.
+        "cpu_us_per_sample_all_three": round(
+            1e6 * (after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime) /
+            samples, 1),
     }
     if not result["completed"]:
         for role in ("owner", "controller", "allocator"):
@@ -333,6 +355,11 @@ def summarize(runs):
         "wake_late_p50_us": median([(r["wake_late_us"] or {}).get("p50_us") for r in runs]),
         "wake_late_p99_us": median([(r["wake_late_us"] or {}).get("p99_us") for r in runs]),
         "overruns": median([r["overruns"] for r in runs]),
+        # CPU per sample, every process of the chain together (DDS: from all READY to the exit).
+        "cpu_us_per_sample_all_processes": median([
+            r.get("cpu_us_per_sample_all_three") if "cpu_us_per_sample_all_three" in r else
+            (sum(r["cpu_us_per_sample"].values()) if r.get("cpu_us_per_sample") else None)
+            for r in runs]),
     }
 
 
