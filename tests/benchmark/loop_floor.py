@@ -28,9 +28,8 @@ time), unless --spin-us / --allocator-spin-us say otherwise. loop.json says whic
 Writes results/bench/loop.json (or --out) atomically: the machine (nproc, CPU model, kernel,
 load average at start and end), every run of every round (p50, p90, p99, p99.9, max of the loop
 latency, deadline misses and per 10,000 samples, the owner's wake-up lateness, CPU per sample
-of every process), the medians over
-rounds, the ratios DDS / UDP per security mode (`ratios.security_on.p50_dds_over_udp`, ...)
-and the lockstep speeds; prints a Markdown table for tests/benchmark/README.md. Not a test:
+of every process), the medians over rounds, the ratios DDS / UDP per security mode
+(`ratios.security_on.p50_dds_over_udp`, ...) and the lockstep speeds; prints a Markdown table for tests/benchmark/README.md. Not a test:
 nothing is asserted (the targets of issue 15 are reported, not judged); the exit code is non-zero
 only when a run did not produce its figures. Needs python3, python3-yaml and the built programs.
 DDS domains 170-173.
