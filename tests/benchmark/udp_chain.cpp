@@ -352,12 +352,14 @@ class Chain {
                      std::strerror(errno));
       }
     }
-    // Only where the lock limit allows all of it: MCL_FUTURE under a small limit would make
+    // Pages locked as they are touched (MCL_ONFAULT: what the process uses, not every mapping),
+    // and only where the lock limit allows all of it: MCL_FUTURE under a small limit would make
     // later allocations fail (the components' rule).
     rlimit limit{};
     const bool unlimited =
         ::getrlimit(RLIMIT_MEMLOCK, &limit) == 0 && limit.rlim_cur == RLIM_INFINITY;
-    memory_locked_ = (::geteuid() == 0 || unlimited) && ::mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    memory_locked_ =
+        (::geteuid() == 0 || unlimited) && ::mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) == 0;
   }
 
  private:
