@@ -215,13 +215,16 @@ int run_recorder(node::Node& node) {
     if (drain_until == std::chrono::steady_clock::time_point{}) {
       drain_until = std::chrono::steady_clock::now() + kDrainGrace;
     }
-    if (table.complete(table.states()) || std::chrono::steady_clock::now() >= drain_until) break;
+    if (table.complete(table.heard()) || std::chrono::steady_clock::now() >= drain_until) break;
   }
   done.store(true);
   for (std::thread& t : threads) t.join();
 
   const std::uint64_t streamed_before_end = table.written();
-  const std::uint64_t count = std::max(table.states(), table.written());
+  // Every sample up to the newest state heard is a row; a state lost on the way (realtime)
+  // leaves its row marked missing. (Up to the first gap only, a run at Ts = 1 ms lost its last
+  // second of rows: those the lag had not yet let through.)
+  const std::uint64_t count = std::max(table.heard(), table.written());
   stream(count);
   csv.close();
   RunSummary summary = log.summarize(setup.deploy.supervision.limit_hit_share);

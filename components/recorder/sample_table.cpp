@@ -97,6 +97,11 @@ std::uint64_t SampleTable::states() const {
   return count;
 }
 
+std::uint64_t SampleTable::heard() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return newest_state_;
+}
+
 bool SampleTable::complete(std::uint64_t count) const {
   std::lock_guard<std::mutex> lock(mutex_);
   for (std::uint64_t k = 0; k < count && k < entries_.size(); ++k) {

@@ -44,6 +44,9 @@ class SampleTable {
 
   /// Samples 0.. with a DriveState in a row from 0 (the plant's progress as heard).
   std::uint64_t states() const;
+  /// 1 + the newest DriveState's sample: the rows of the run as heard, gaps included (a state
+  /// lost in realtime is a row marked missing, not the end of the log).
+  std::uint64_t heard() const;
   /// True when every sample below `count` has all four parts.
   bool complete(std::uint64_t count) const;
   /// Leading samples with reference and state, and the max planar tracking error over them.

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -122,6 +123,25 @@ TEST(SampleTable, AMissingPartSettlesOnceThePlantIsLagSamplesPastIt) {
   EXPECT_EQ(log.rows()[1].allocation_status, "missing");
   EXPECT_EQ(log.rows()[1].torque(0), 1.0);  // the torque the plant held: the row before's
   EXPECT_TRUE(std::isnan(log.rows()[1].FM(0)));
+}
+
+TEST(SampleTable, ALostStateIsARowMarkedMissingNotTheEndOfTheRun) {
+  SampleTable t(3, 4, 3000);
+  for (std::uint64_t k = 0; k < 2000; ++k) {
+    if (k == 1500) continue;  // all of sample 1500 lost, within the last second at 1 ms
+    full_sample(t, k, 1.0);
+  }
+  EXPECT_EQ(t.states(), 1500u);
+  EXPECT_EQ(t.heard(), 2000u);
+  EXPECT_FALSE(t.complete(t.heard()));
+  RunLog log;
+  std::uint64_t incomplete = 0;
+  t.take_rows(t.settled(1000), 0.001, log, incomplete);  // as the recorder streams at 1 ms
+  EXPECT_EQ(log.rows().size(), 1500u);                   // the gap is not a second old yet
+  t.take_rows(std::max(t.heard(), t.written()), 0.001, log, incomplete);  // and at the end
+  ASSERT_EQ(log.rows().size(), 2000u);
+  EXPECT_EQ(incomplete, 1u);
+  EXPECT_EQ(log.rows()[1500].allocation_status, "missing");
 }
 
 TEST(SampleTable, MessagesBeyondTheRunOrOfTheWrongSizeOrTwiceAreIgnoredAndCounted) {
