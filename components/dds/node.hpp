@@ -247,7 +247,7 @@ class Node {
 
   /// Adds "key": value to <name>.json (numbers; non-finite ones are written as null).
   void stat(const std::string& key, double value);
-  /// Adds "key": {"p50_us": .., "p99_us": .., "max_us": ..}.
+  /// Adds "key": {"p50_us", "p90_us", "p99_us", "p99_9_us", "max_us"} (run/stats_json.hpp).
   void stat(const std::string& key, const Percentiles& p);
   /// Writes --out DIR/<name>.json (nothing without --out).
   void write_stats(int exit_code) const;
