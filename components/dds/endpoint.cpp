@@ -5,6 +5,7 @@
 #include <string>
 #include <thread>
 
+#include <fastdds/dds/core/LoanableSequence.hpp>
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <fastdds/dds/core/condition/WaitSet.hpp>
 #include <fastdds/dds/core/status/PublicationMatchedStatus.hpp>
@@ -93,6 +94,12 @@ std::string refusal(const ParticipantImpl& p) {
                             : "the Fast DDS log above says why";
 }
 
+/// Fast DDS can lend samples of the topic's type (fastddsgen marked it plain: topics.hpp).
+bool plain_type(const ParticipantImpl& p, const fdds::Topic& topic) {
+  const fdds::TypeSupport type = p.participant->find_type(topic.get_type_name());
+  return !type.empty() && type->is_plain();
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -101,6 +108,8 @@ struct WriterEndpoint::Impl {
   std::shared_ptr<ParticipantImpl> participant;
   fdds::Publisher* publisher = nullptr;
   fdds::DataWriter* writer = nullptr;
+  bool plain = false;
+  bool data_sharing = false;
 };
 
 WriterEndpoint::WriterEndpoint(Participant& participant, const TopicDescriptor& descriptor,
@@ -118,6 +127,8 @@ WriterEndpoint::WriterEndpoint(Participant& participant, const TopicDescriptor& 
   }
   // Fast DDS refuses data sharing under DDS Security's protection.
   if (p.options.transport == Transport::kUdp || p.options.security) qos.data_sharing().off();
+  impl_->plain = plain_type(p, topic);
+  impl_->data_sharing = qos.data_sharing().kind() != fdds::OFF && impl_->plain;
 
   impl_->publisher = &publisher;
   impl_->writer = publisher.create_datawriter(&topic, qos);
@@ -135,6 +146,26 @@ bool WriterEndpoint::write(const void* sample) noexcept {
   // DataWriter::write takes void* but only reads the sample.
   return impl_->writer->write(const_cast<void*>(sample));
 }
+
+void* WriterEndpoint::loan() noexcept {
+  if (!impl_->plain) return nullptr;
+  void* sample = nullptr;
+  if (impl_->writer->loan_sample(sample) != ReturnCode_t::RETCODE_OK) return nullptr;
+  return sample;
+}
+
+bool WriterEndpoint::write_loan(void* sample) noexcept {
+  if (impl_->writer->write(sample)) return true;
+  // A failed write leaves the sample lent to us (DataWriter::loan_sample).
+  impl_->writer->discard_loan(sample);
+  return false;
+}
+
+void WriterEndpoint::discard_loan(void* sample) noexcept { impl_->writer->discard_loan(sample); }
+
+bool WriterEndpoint::loans() const noexcept { return impl_->plain; }
+
+bool WriterEndpoint::data_sharing() const noexcept { return impl_->data_sharing; }
 
 std::size_t WriterEndpoint::matched() const noexcept {
   fdds::PublicationMatchedStatus status;
@@ -165,6 +196,12 @@ struct DataListener final : fdds::DataReaderListener {
 
 struct ReaderEndpoint::Impl {
   std::shared_ptr<ParticipantImpl> participant;
+  // Only ever holds loans: take() lends into it while it is empty (its element type is never
+  // used, so never allocated), return_loan() empties it again.
+  fdds::LoanableSequence<char> loaned;
+  fdds::SampleInfoSeq loaned_info;
+  bool has_loan = false;
+  bool data_sharing = false;
   DataListener listener;
   fdds::Subscriber* subscriber = nullptr;
   fdds::DataReader* reader = nullptr;
@@ -188,6 +225,7 @@ ReaderEndpoint::ReaderEndpoint(Participant& participant, const TopicDescriptor& 
                              profile + "\" (topic " + descriptor.topic_name + ")");
   }
   if (p.options.transport == Transport::kUdp || p.options.security) qos.data_sharing().off();
+  impl_->data_sharing = qos.data_sharing().kind() != fdds::OFF && plain_type(p, topic);
 
   impl_->subscriber = &subscriber;
   impl_->reader = subscriber.create_datareader(&topic, qos);
@@ -211,6 +249,7 @@ ReaderEndpoint::ReaderEndpoint(Participant& participant, const TopicDescriptor& 
 
 ReaderEndpoint::~ReaderEndpoint() {
   impl_->reader->set_listener(nullptr, fdds::StatusMask::none());
+  return_loan();
   impl_->wait_set.detach_condition(stop_condition());
   impl_->wait_set.detach_condition(*impl_->unread);
   impl_->reader->delete_readcondition(impl_->unread);
@@ -226,6 +265,30 @@ TakeResult ReaderEndpoint::take(void* sample) noexcept {
     if (impl_->info.valid_data) return TakeResult::kSample;
   }
 }
+
+TakeResult ReaderEndpoint::take_loan(const void*& sample) noexcept {
+  return_loan();
+  for (;;) {
+    const ReturnCode_t rc = impl_->reader->take(impl_->loaned, impl_->loaned_info, 1);
+    if (rc == ReturnCode_t::RETCODE_NO_DATA) return TakeResult::kNoData;
+    if (rc != ReturnCode_t::RETCODE_OK) return TakeResult::kError;
+    impl_->has_loan = true;
+    if (impl_->loaned.length() == 1 && impl_->loaned_info[0].valid_data) {
+      sample = impl_->loaned.buffer()[0];
+      return TakeResult::kSample;
+    }
+    // Instance state changes (a writer gone, a disposal) come without data: skip them.
+    return_loan();
+  }
+}
+
+void ReaderEndpoint::return_loan() noexcept {
+  if (!impl_->has_loan) return;
+  impl_->reader->return_loan(impl_->loaned, impl_->loaned_info);
+  impl_->has_loan = false;
+}
+
+bool ReaderEndpoint::data_sharing() const noexcept { return impl_->data_sharing; }
 
 WaitResult ReaderEndpoint::wait(std::chrono::nanoseconds timeout) noexcept {
   if (stop_requested()) return WaitResult::kStopped;

@@ -1,30 +1,37 @@
 #pragma once
-// Message <-> Eigen helpers for the component loops: views of a sample's sequences as Eigen
-// vectors (no copy) and fills of a sample's sequences from Eigen vectors (within the capacity
-// that dds::make_sample() reserved: no allocation). All allocation-free.
+// Message <-> Eigen helpers for the component loops: views of a sample's counted arrays
+// (dds/counted.hpp) as Eigen vectors (no copy) and fills of them from Eigen vectors. All
+// allocation-free.
 
+#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <vector>
 
 #include <Eigen/Core>
 
+#include "dds/counted.hpp"
+
 namespace pgpc::node {
 
-/// A sequence seen as an Eigen vector (no copy; valid while the sequence is unchanged).
-inline Eigen::Map<const Eigen::VectorXd> as_vector(const std::vector<double>& v) noexcept {
+/// The counted values seen as an Eigen vector (no copy; valid while the sample is unchanged).
+inline Eigen::Map<const Eigen::VectorXd> as_vector(dds::ConstCounted v) noexcept {
   return {v.data(), static_cast<Eigen::Index>(v.size())};
 }
 
-/// Resizes `out` to v.size() (within its reserved capacity) and copies v into it.
-inline void assign(std::vector<double>& out, const Eigen::Ref<const Eigen::VectorXd>& v) {
-  out.resize(static_cast<std::size_t>(v.size()));
-  Eigen::Map<Eigen::VectorXd>(out.data(), v.size()) = v;
+/// Sets the count of `out` to v.size() and copies v into it. v.size() within the array's bound
+/// is an invariant of the configuration (robot_config.cpp and the GPC config limit arms, DOF and
+/// horizon to the IDL bounds); past it, only the bound's worth is copied.
+inline void assign(dds::Counted out, const Eigen::Ref<const Eigen::VectorXd>& v) noexcept {
+  const auto n = static_cast<std::size_t>(v.size());
+  assert(n <= out.capacity());
+  out.resize(n <= out.capacity() ? n : out.capacity());
+  Eigen::Map<Eigen::VectorXd>(out.data(), static_cast<Eigen::Index>(out.size())) =
+      v.head(static_cast<Eigen::Index>(out.size()));
 }
 
 /// Every value finite.
-inline bool all_finite(const std::vector<double>& v) noexcept {
+inline bool all_finite(dds::ConstCounted v) noexcept {
   for (const double x : v) {
     if (!std::isfinite(x)) return false;
   }
@@ -32,7 +39,7 @@ inline bool all_finite(const std::vector<double>& v) noexcept {
 }
 
 /// Size `size` and every value finite: the check of every inbound sequence.
-inline bool valid_sequence(const std::vector<double>& v, int size) noexcept {
+inline bool valid_sequence(dds::ConstCounted v, int size) noexcept {
   return v.size() == static_cast<std::size_t>(size) && all_finite(v);
 }
 
@@ -41,7 +48,7 @@ inline bool valid_sequence(const std::vector<double>& v, int size) noexcept {
 /// torques. Anything else is dropped and counted by the caller, never applied.
 enum class CommandVerdict { kValid, kStale, kNotYetSent, kInvalid };
 
-inline CommandVerdict check_command(std::uint64_t command_sample, const std::vector<double>& torque,
+inline CommandVerdict check_command(std::uint64_t command_sample, dds::ConstCounted torque,
                                     std::uint64_t expected_sample, int drives) noexcept {
   if (command_sample < expected_sample) return CommandVerdict::kStale;
   if (command_sample > expected_sample) return CommandVerdict::kNotYetSent;
@@ -50,8 +57,8 @@ inline CommandVerdict check_command(std::uint64_t command_sample, const std::vec
 
 /// Drops and counts a command that is not valid for `k`; true when it is valid.
 template <typename NodeT>
-bool accept_command(NodeT& node, std::uint64_t j, const std::vector<double>& torque,
-                    std::uint64_t k, int drives, std::uint64_t& stale, std::uint64_t& invalid) {
+bool accept_command(NodeT& node, std::uint64_t j, dds::ConstCounted torque, std::uint64_t k,
+                    int drives, std::uint64_t& stale, std::uint64_t& invalid) {
   using ull = unsigned long long;
   switch (check_command(j, torque, k, drives)) {
     case CommandVerdict::kValid:

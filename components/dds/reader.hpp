@@ -10,9 +10,11 @@
 //
 // Waiting: a Fast DDS WaitSet with a ReadCondition (any unread sample) and the process-wide
 // stop GuardCondition (shutdown.hpp) attached; no listener callback runs in a Fast DDS
-// thread, and a signal or request_stop() wakes the wait at once. take() deserializes into the
-// caller's object (DataReader::take_next_sample); with capacity reserved by make_sample() neither
-// wait() nor take() allocates (tests/integration/dds_allocation_test.cpp).
+// thread, and a signal or request_stop() wakes the wait at once. take() of a plain type
+// (TopicTraits<T>::kPlain) takes the sample on loan (with data sharing: in the writer's
+// shared-memory segment; no deserialization) and copies it into the caller's object; other types
+// are deserialized into it (DataReader::take_next_sample). Neither wait() nor take() allocates
+// (tests/integration/dds_allocation_test.cpp).
 //
 // One thread per Reader: take() and wait() share the Reader's SampleInfo and WaitSet.
 
@@ -43,11 +45,20 @@ class Reader {
                   const std::string& partition = std::string())
       : endpoint_(participant, TopicTraits<T>::descriptor(), profile, partition) {}
 
-  /// Takes the oldest unread sample into `sample` (sequences resized within their reserved
-  /// capacity). kOutOfBounds: a sequence exceeded its IDL bound; `sample` then holds garbage
-  /// and must not be used.
+  /// Takes the oldest unread sample into `sample`. kOutOfBounds: a count exceeded its array's
+  /// bound; `sample` then holds garbage and must not be used.
   TakeResult take(T& sample) noexcept {
-    const TakeResult result = endpoint_.take(&sample);
+    TakeResult result;
+    if constexpr (TopicTraits<T>::kPlain) {
+      const void* lent = nullptr;
+      result = endpoint_.take_loan(lent);
+      if (result == TakeResult::kSample) {
+        sample = *static_cast<const T*>(lent);
+        endpoint_.return_loan();
+      }
+    } else {
+      result = endpoint_.take(&sample);
+    }
     if (result == TakeResult::kSample && !TopicTraits<T>::within_bounds(sample)) {
       out_of_bounds_.fetch_add(1, std::memory_order_relaxed);
       return TakeResult::kOutOfBounds;
@@ -65,6 +76,9 @@ class Reader {
   /// acknowledgements, the other readers' samples). Calls are serialized; after set_on_data({})
   /// none is running. take() then belongs to the callback; wait() is not for this Reader any more.
   void set_on_data(std::function<void()> on_data) { endpoint_.set_on_data(std::move(on_data)); }
+
+  /// Data sharing is on for this reader (writers on this host lend it their samples).
+  bool data_sharing() const noexcept { return endpoint_.data_sharing(); }
 
   /// Matched writers now.
   std::size_t matched() const noexcept { return endpoint_.matched(); }

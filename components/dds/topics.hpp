@@ -14,9 +14,14 @@
 // deploy/qos/QOS.md), realtime and the status topic use kWriterProfile / kReaderProfile.
 //
 // TopicTraits<T>::within_bounds() is the IDL bound check that Writer::write() and
-// Reader::take() apply. Fast DDS checks only the total serialized size against the type's
-// maximum: a GeneralizedForce with 2 forces and 6 pose values (bound 3) fits in that total
-// and was written and delivered as it was (checked on 2.9.1).
+// Reader::take() apply: every count of a sample-bound type at most its array's length. The
+// sample-bound types are plain (idl/topic_bounds.idl: fixed arrays with counts, integers for
+// enums and booleans, no padding), so Fast DDS can lend samples from its pool and share them in
+// memory on one host; a count is just an integer to Fast DDS, so only this check stops one that
+// exceeds its array (the bounded sequences before had the same gap: Fast DDS checked only the
+// total serialized size). kPlain marks the types whose writer loans and whose reader takes on
+// loan (writer.hpp, reader.hpp); tests/integration/dds_plain_types_test.cpp checks that
+// fastddsgen agrees (is_plain()) and that sizeof(T) is the CDR size.
 
 #include "component_status.h"
 #include "drive_command.h"
@@ -26,6 +31,7 @@
 #include "topic_bounds.h"
 
 #include "config/timing_mode.hpp"
+#include "dds/counted.hpp"
 #include "dds/detail/topic_descriptor.hpp"
 
 namespace pgpc::dds {
@@ -53,17 +59,11 @@ struct TopicTraits<ReferenceWindow> {
                : TopicProfiles{kWriterProfile, kReaderProfile};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
+  static constexpr bool kPlain = true;
   static bool within_bounds(const ReferenceWindow& m) noexcept {
-    return m.w().size() <= bounds::kMaxWindow && m.v().size() <= bounds::kMaxWindow &&
-           m.pose().size() <= bounds::kMaxDof && m.velocity().size() <= bounds::kMaxDof &&
-           m.acceleration().size() <= bounds::kMaxDof;
-  }
-  static void reserve(ReferenceWindow& m) {
-    m.w().reserve(bounds::kMaxWindow);
-    m.v().reserve(bounds::kMaxWindow);
-    m.pose().reserve(bounds::kMaxDof);
-    m.velocity().reserve(bounds::kMaxDof);
-    m.acceleration().reserve(bounds::kMaxDof);
+    return m.w_count() <= bounds::kMaxWindow && m.v_count() <= bounds::kMaxWindow &&
+           m.pose_count() <= bounds::kMaxDof && m.velocity_count() <= bounds::kMaxDof &&
+           m.acceleration_count() <= bounds::kMaxDof;
   }
 };
 
@@ -78,14 +78,10 @@ struct TopicTraits<DriveState> {
                : TopicProfiles{kWriterProfile, kReaderProfile};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
+  static constexpr bool kPlain = true;
   static bool within_bounds(const DriveState& m) noexcept {
-    return m.q1().size() <= bounds::kMaxArms && m.dq1().size() <= bounds::kMaxArms &&
-           m.true_pose().size() <= bounds::kMaxDof;
-  }
-  static void reserve(DriveState& m) {
-    m.q1().reserve(bounds::kMaxArms);
-    m.dq1().reserve(bounds::kMaxArms);
-    m.true_pose().reserve(bounds::kMaxDof);
+    return m.q1_count() <= bounds::kMaxArms && m.dq1_count() <= bounds::kMaxArms &&
+           m.true_pose_count() <= bounds::kMaxDof;
   }
 };
 
@@ -100,14 +96,10 @@ struct TopicTraits<GeneralizedForce> {
                : TopicProfiles{kWriterProfile, kReaderProfile};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
+  static constexpr bool kPlain = true;
   static bool within_bounds(const GeneralizedForce& m) noexcept {
-    return m.u().size() <= bounds::kMaxArms && m.pose_estimate().size() <= bounds::kMaxDof &&
-           m.velocity_estimate().size() <= bounds::kMaxDof;
-  }
-  static void reserve(GeneralizedForce& m) {
-    m.u().reserve(bounds::kMaxArms);
-    m.pose_estimate().reserve(bounds::kMaxDof);
-    m.velocity_estimate().reserve(bounds::kMaxDof);
+    return m.u_count() <= bounds::kMaxArms && m.pose_estimate_count() <= bounds::kMaxDof &&
+           m.velocity_estimate_count() <= bounds::kMaxDof;
   }
 };
 
@@ -122,12 +114,9 @@ struct TopicTraits<DriveCommand> {
                : TopicProfiles{kWriterProfile, kReaderProfile};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
+  static constexpr bool kPlain = true;
   static bool within_bounds(const DriveCommand& m) noexcept {
-    return m.torque().size() <= bounds::kMaxArms && m.fm().size() <= bounds::kMaxDof;
-  }
-  static void reserve(DriveCommand& m) {
-    m.torque().reserve(bounds::kMaxArms);
-    m.fm().reserve(bounds::kMaxDof);
+    return m.torque_count() <= bounds::kMaxArms && m.fm_count() <= bounds::kMaxDof;
   }
 };
 
@@ -141,18 +130,40 @@ struct TopicTraits<ComponentStatus> {
     return TopicProfiles{kWriterProfile, kReaderProfile};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
+  // Not plain (strings, an enum): not sample-bound, serialized as CDR.
+  static constexpr bool kPlain = false;
   // Strings are fixed_string<N>: bounded by construction.
   static bool within_bounds(const ComponentStatus&) noexcept { return true; }
-  static void reserve(ComponentStatus&) {}
 };
 
-/// A sample whose sequences have their full bound reserved, so that Reader::take() into it
-/// (and filling it before Writer::write()) never allocates. Call at configure time.
+/// The counted arrays of the plain types as views (counted.hpp): dds::q1(state).size(),
+/// dds::torque(command)[i], node::assign(dds::u(force), out.u). A const sample gives a read-only
+/// view, clamped to the array.
+#define PGPC_DDS_COUNTED_FIELD(Type, field)                                                \
+  inline Counted field(Type& m) noexcept { return counted(m.field(), m.field##_count()); } \
+  inline ConstCounted field(const Type& m) noexcept {                                      \
+    return counted(m.field(), m.field##_count());                                          \
+  }
+PGPC_DDS_COUNTED_FIELD(ReferenceWindow, w)
+PGPC_DDS_COUNTED_FIELD(ReferenceWindow, v)
+PGPC_DDS_COUNTED_FIELD(ReferenceWindow, pose)
+PGPC_DDS_COUNTED_FIELD(ReferenceWindow, velocity)
+PGPC_DDS_COUNTED_FIELD(ReferenceWindow, acceleration)
+PGPC_DDS_COUNTED_FIELD(DriveState, q1)
+PGPC_DDS_COUNTED_FIELD(DriveState, dq1)
+PGPC_DDS_COUNTED_FIELD(DriveState, true_pose)
+PGPC_DDS_COUNTED_FIELD(GeneralizedForce, u)
+PGPC_DDS_COUNTED_FIELD(GeneralizedForce, pose_estimate)
+PGPC_DDS_COUNTED_FIELD(GeneralizedForce, velocity_estimate)
+PGPC_DDS_COUNTED_FIELD(DriveCommand, torque)
+PGPC_DDS_COUNTED_FIELD(DriveCommand, fm)
+#undef PGPC_DDS_COUNTED_FIELD
+
+/// A sample with every count zero. (The types are fixed-size: nothing to reserve any more; kept
+/// so that a component builds its samples in one way at configure time.)
 template <typename T>
 T make_sample() {
-  T sample;
-  TopicTraits<T>::reserve(sample);
-  return sample;
+  return T();
 }
 
 }  // namespace pgpc::dds

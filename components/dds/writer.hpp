@@ -7,11 +7,19 @@
 //   if (!commands.write(command)) { /* out of bounds or refused: count it, never ignore it */ }
 //
 // No Fast DDS header is included: the DataWriter lives in pgpc_dds behind pimpl.
+//
+// Plain types (TopicTraits<T>::kPlain, the four sample-bound topics) are written on loan: the
+// sample is copied into one lent from the writer's pool (DataWriter::loan_sample) and that is
+// written. With data sharing on (DDS Security off, shm transport), the pool is the shared-memory
+// segment that the readers on this host read: no serialization, no transport. Under DDS
+// Security (data sharing refused), the loan still saves the CDR serialization; a pool with no
+// free sample falls back to write() of the caller's sample.
 
 #include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
 
 #include "dds/detail/endpoint.hpp"
@@ -39,8 +47,19 @@ class Writer {
       out_of_bounds_.fetch_add(1, std::memory_order_relaxed);
       return false;
     }
+    if constexpr (TopicTraits<T>::kPlain) {
+      if (void* lent = endpoint_.loan()) {
+        new (lent) T(sample);
+        return endpoint_.write_loan(lent);
+      }
+    }
     return endpoint_.write(&sample);
   }
+
+  /// The type is plain, so write() lends from the writer's pool.
+  bool loans() const noexcept { return endpoint_.loans(); }
+  /// Data sharing is on for this writer (readers on this host read its pool).
+  bool data_sharing() const noexcept { return endpoint_.data_sharing(); }
 
   /// Matched readers now.
   std::size_t matched() const noexcept { return endpoint_.matched(); }

@@ -56,7 +56,7 @@ int run_allocator(node::Node& node) {
   AllocationStage stage;
   stage.configure(model, config.allocation, config.gpc.design, deploy.Ts);
   const int n = model.dof(), n_u = stage.input_size();
-  const ControlDesign design =
+  const std::uint32_t design =  // GeneralizedForce.design: DESIGN_TWO_STEP or DESIGN_DIRECT
       config.gpc.design == Design::kTwoStep ? DESIGN_TWO_STEP : DESIGN_DIRECT;
 
   node.start_dds();
@@ -89,7 +89,7 @@ int run_allocator(node::Node& node) {
     }
     const bool usable_input = usable(static_cast<ControllerStatus>(force.solver_status()));
     if (usable_input &&
-        (!valid_sequence(force.u(), n_u) || !valid_sequence(force.pose_estimate(), n))) {
+        (!valid_sequence(dds::u(force), n_u) || !valid_sequence(dds::pose_estimate(force), n))) {
       node.drop("GeneralizedForce %llu: u not %d or pose not %d finite values", static_cast<ull>(k),
                 n_u, n);
       return false;
@@ -97,9 +97,9 @@ int run_allocator(node::Node& node) {
     node.running();
     // Without usable control the stage skips: zero torque, kAllocationSkipped on the wire.
     stage.step(static_cast<ControllerStatus>(force.solver_status()),
-               as_vector(force.pose_estimate()), as_vector(force.u()), result);
-    node::assign(command.torque(), result.allocation.torque);
-    node::assign(command.fm(), result.FM);
+               as_vector(dds::pose_estimate(force)), as_vector(dds::u(force)), result);
+    node::assign(dds::torque(command), result.allocation.torque);
+    node::assign(dds::fm(command), result.FM);
     command.allocation_status(static_cast<std::uint32_t>(result.allocation.status));
     command.lost_sign(result.allocation.lost_sign);
     if (result.allocation.lost_sign != 0) {

@@ -114,7 +114,8 @@ int run_controller(node::Node& node) {
                 static_cast<ull>(next));
       return false;
     }
-    if (!state.valid() || !valid_sequence(state.q1(), m) || !valid_sequence(state.dq1(), m)) {
+    if (!state.valid() || !valid_sequence(dds::q1(state), m) ||
+        !valid_sequence(dds::dq1(state), m)) {
       node.drop("DriveState %llu: invalid, or q1/dq1 not %d finite values", static_cast<ull>(k), m);
       return false;
     }
@@ -130,14 +131,14 @@ int run_controller(node::Node& node) {
       node.running();
     }
     ControllerStatus status =
-        controller.step(as_vector(state.q1()), as_vector(state.dq1()), w.w, w.v, out);
-    status = supervision.check(k, as_vector(state.q1()), controller, w.pose, status, out);
+        controller.step(as_vector(dds::q1(state)), as_vector(dds::dq1(state)), w.w, w.v, out);
+    status = supervision.check(k, as_vector(dds::q1(state)), controller, w.pose, status, out);
     if (supervision.faulted_now()) node.fault(supervision.describe());
     force.sample(k);
     force.state_stamp_ns(state.stamp_ns());
-    node::assign(force.u(), out.u);
-    node::assign(force.pose_estimate(), out.pose);
-    node::assign(force.velocity_estimate(), out.velocity);
+    node::assign(dds::u(force), out.u);
+    node::assign(dds::pose_estimate(force), out.pose);
+    node::assign(dds::velocity_estimate(force), out.velocity);
     force.sqrt_j(out.sqrt_J);
     force.solver_status(static_cast<std::uint32_t>(status));
     force.stamp_ns(dds::monotonic_ns());

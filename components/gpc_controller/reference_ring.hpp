@@ -41,12 +41,13 @@ class ReferenceRing {
   Put put(const ReferenceWindow& m, std::uint64_t oldest) noexcept {
     if (m.dof() != static_cast<std::uint32_t>(dof_) ||
         m.horizon() != static_cast<std::uint32_t>(horizon_) ||
-        m.w().size() != static_cast<std::size_t>(dof_ * horizon_) ||
-        m.v().size() != static_cast<std::size_t>(dof_ * horizon_) ||
-        m.pose().size() != static_cast<std::size_t>(dof_)) {
+        dds::w(m).size() != static_cast<std::size_t>(dof_ * horizon_) ||
+        dds::v(m).size() != static_cast<std::size_t>(dof_ * horizon_) ||
+        dds::pose(m).size() != static_cast<std::size_t>(dof_)) {
       return Put::kBadSize;
     }
-    if (!node::all_finite(m.w()) || !node::all_finite(m.v()) || !node::all_finite(m.pose())) {
+    if (!node::all_finite(dds::w(m)) || !node::all_finite(dds::v(m)) ||
+        !node::all_finite(dds::pose(m))) {
       return Put::kNonFinite;
     }
     if (m.sample() < oldest) return Put::kStale;
@@ -54,9 +55,9 @@ class ReferenceRing {
     Window& slot = slots_[m.sample() % kSlots];
     slot.sample = m.sample();
     slot.full = true;
-    slot.w = node::as_vector(m.w());
-    slot.v = node::as_vector(m.v());
-    slot.pose = node::as_vector(m.pose());
+    slot.w = node::as_vector(dds::w(m));
+    slot.v = node::as_vector(dds::v(m));
+    slot.pose = node::as_vector(dds::pose(m));
     return Put::kStored;
   }
 

@@ -10,9 +10,9 @@ NodePorts::NodePorts(node::Node& node, dds::Writer<DriveState>& states,
 
 void NodePorts::publish_state(std::uint64_t k, const DriveReading& reading, std::int64_t stamp_ns) {
   state_.sample(k);
-  node::assign(state_.q1(), reading.q1);
-  node::assign(state_.dq1(), reading.dq1);
-  node::assign(state_.true_pose(), reading.true_pose);
+  node::assign(dds::q1(state_), reading.q1);
+  node::assign(dds::dq1(state_), reading.dq1);
+  node::assign(dds::true_pose(state_), reading.true_pose);
   state_.valid(reading.valid);
   state_.stamp_ns(stamp_ns);
   if (try_once_) {
@@ -46,11 +46,11 @@ LoopPorts::Wait NodePorts::wait_command(std::int64_t timeout_ns) {
 
 bool NodePorts::take_command(std::uint64_t k, Eigen::Ref<Eigen::VectorXd> torque, bool& skipped) {
   while (commands_.take(command_) == dds::TakeResult::kSample) {
-    if (!node::accept_command(node_, command_.sample(), command_.torque(), k, m_, stale_,
+    if (!node::accept_command(node_, command_.sample(), dds::torque(command_), k, m_, stale_,
                               invalid_)) {
       continue;
     }
-    torque = node::as_vector(command_.torque());
+    torque = node::as_vector(dds::torque(command_));
     skipped = command_.allocation_status() == kAllocationSkipped;
     return true;
   }

@@ -6,8 +6,9 @@
 
 For idl/NAME.idl: its #include'd files are inlined (each once), comments dropped, and every
 constant expression folded to its number: the const declarations themselves, the bounds of
-sequence<T, N> and string<N> (readers such as @foxglove/omgidl-parser take no expressions like
-`kMaxDof * kMaxHorizon` there). The schema name is the scoped name of the file's one struct
+sequence<T, N> and string<N>, and array dimensions T name[N] (readers such as
+@foxglove/omgidl-parser take no expressions like `kMaxDof * kMaxHorizon` or scoped names like
+`pgpc::bounds::kMaxArms` there). The schema name is the scoped name of the file's one struct
 (e.g. pgpc::DriveCommand), which is what a reader needs as the root definition.
 
 Constants are resolved by their last name component; two different constants of one name in the
@@ -24,6 +25,7 @@ import sys
 INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
 CONST = re.compile(r'\bconst\s+([A-Za-z_][\w\s:]*?)\s+([A-Za-z_]\w*)\s*=\s*([^;]+);')
 BOUNDED = re.compile(r'\b(sequence\s*<[^,<>]+,|string\s*<|wstring\s*<)([^<>]+)>')
+ARRAY = re.compile(r'\[([^\[\]]+)\]')
 NAME_REF = re.compile(r'[A-Za-z_]\w*(?:\s*::\s*[A-Za-z_]\w*)*')
 OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
        ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod, ast.LShift: operator.lshift,
@@ -126,6 +128,7 @@ def schema(idl_dir, name, values):
                                f"{evaluate(m.group(3), values, where)};", text)
     text = BOUNDED.sub(lambda m: f"{m.group(1)}{'' if m.group(1).endswith('<') else ' '}"
                                  f"{evaluate(m.group(2), values, where)}>", text)
+    text = ARRAY.sub(lambda m: f"[{evaluate(m.group(1), values, where)}]", text)
     lines = [line.rstrip() for line in text.splitlines()]
     text = re.sub(r'\n{2,}', '\n', '\n'.join(lines)).strip() + '\n'
     # The root type: the file's one struct, scoped by the modules around it.

@@ -40,12 +40,13 @@ SampleTable::Entry* SampleTable::entry(std::uint64_t k) {
 void SampleTable::put(const ReferenceWindow& message) {
   std::lock_guard<std::mutex> lock(mutex_);
   Entry* e = entry(message.sample());
-  if (e == nullptr || e->has_reference || message.pose().size() != static_cast<std::size_t>(n_)) {
+  if (e == nullptr || e->has_reference ||
+      dds::pose(message).size() != static_cast<std::size_t>(n_)) {
     // Window K (after the last sample) is published but belongs to no row.
     if (message.sample() != entries_.size()) ++ignored_;
     return;
   }
-  e->reference = node::as_vector(message.pose());
+  e->reference = node::as_vector(dds::pose(message));
   e->has_reference = true;
 }
 
@@ -53,12 +54,12 @@ void SampleTable::put(const DriveState& message) {
   std::lock_guard<std::mutex> lock(mutex_);
   Entry* e = entry(message.sample());
   if (e == nullptr || e->has_state ||
-      (!message.true_pose().empty() &&
-       message.true_pose().size() != static_cast<std::size_t>(n_))) {
+      (!dds::true_pose(message).empty() &&
+       dds::true_pose(message).size() != static_cast<std::size_t>(n_))) {
     ++ignored_;
     return;
   }
-  e->true_pose = node::as_vector(message.true_pose());
+  e->true_pose = node::as_vector(dds::true_pose(message));
   e->has_state = true;
   newest_state_ = std::max(newest_state_, message.sample() + 1);
 }
@@ -70,7 +71,7 @@ void SampleTable::put(const GeneralizedForce& message) {
     ++ignored_;
     return;
   }
-  e->estimate = node::as_vector(message.pose_estimate());
+  e->estimate = node::as_vector(dds::pose_estimate(message));
   e->sqrt_j = message.sqrt_j();
   e->controller_status = message.solver_status();
   e->has_force = true;
@@ -79,12 +80,13 @@ void SampleTable::put(const GeneralizedForce& message) {
 void SampleTable::put(const DriveCommand& message) {
   std::lock_guard<std::mutex> lock(mutex_);
   Entry* e = entry(message.sample());
-  if (e == nullptr || e->has_command || message.torque().size() != static_cast<std::size_t>(m_)) {
+  if (e == nullptr || e->has_command ||
+      dds::torque(message).size() != static_cast<std::size_t>(m_)) {
     ++ignored_;
     return;
   }
-  e->torque = node::as_vector(message.torque());
-  e->fm = node::as_vector(message.fm());
+  e->torque = node::as_vector(dds::torque(message));
+  e->fm = node::as_vector(dds::fm(message));
   e->allocation_status = message.allocation_status();
   e->lost_sign = message.lost_sign();
   e->has_command = true;

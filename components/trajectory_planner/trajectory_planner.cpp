@@ -51,10 +51,10 @@ int run_planner(node::Node& node) {
   ReferenceWindow window = dds::make_sample<ReferenceWindow>();
   window.dof(static_cast<std::uint32_t>(n));
   window.horizon(static_cast<std::uint32_t>(N));
-  window.w().resize(static_cast<std::size_t>(N * n));
-  window.v().resize(static_cast<std::size_t>(N * n));
-  Eigen::Map<Eigen::VectorXd> w(window.w().data(), N * n);
-  Eigen::Map<Eigen::VectorXd> v(window.v().data(), N * n);
+  dds::w(window).resize(static_cast<std::size_t>(N * n));
+  dds::v(window).resize(static_cast<std::size_t>(N * n));
+  Eigen::Map<Eigen::VectorXd> w(dds::w(window).data(), N * n);
+  Eigen::Map<Eigen::VectorXd> v(dds::v(window).data(), N * n);
 
   node.wait_for_peers(states, 1);   // the plant
   node.wait_for_peers(windows, 2);  // the controller and the recorder
@@ -65,9 +65,9 @@ int run_planner(node::Node& node) {
     window.sample(j);
     trajectory.preview_window(ji, N, w);
     trajectory.preview_velocities(ji, N, v);
-    node::assign(window.pose(), trajectory.pose(ji));
-    node::assign(window.velocity(), trajectory.velocity(ji));
-    node::assign(window.acceleration(), trajectory.acceleration(ji));
+    node::assign(dds::pose(window), trajectory.pose(ji));
+    node::assign(dds::velocity(window), trajectory.velocity(ji));
+    node::assign(dds::acceleration(window), trajectory.acceleration(ji));
     window.last(j + 1 >= K);
     window.stamp_ns(dds::monotonic_ns());
     node.publish(windows, window);
@@ -81,8 +81,8 @@ int run_planner(node::Node& node) {
     if (waited != WaitResult::kReady) continue;
     while (states.take(state) == TakeResult::kSample) {
       const std::uint64_t k = state.sample();
-      if (k < next_state || k > K || !valid_sequence(state.q1(), m) ||
-          !valid_sequence(state.dq1(), m)) {
+      if (k < next_state || k > K || !valid_sequence(dds::q1(state), m) ||
+          !valid_sequence(dds::dq1(state), m)) {
         node.drop(
             "DriveState %llu: stale, beyond the trajectory, or q1/dq1 not %d finite "
             "values",

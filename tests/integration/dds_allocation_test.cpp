@@ -48,9 +48,9 @@ TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWar
   ASSERT_TRUE(reader.wait_for_matched(1, test_support::kMatchTimeout));
 
   DriveState sent = make_sample<DriveState>();
-  sent.q1().assign(bounds::kMaxArms, 0.1);
-  sent.dq1().assign(bounds::kMaxArms, -0.2);
-  sent.true_pose().assign(bounds::kMaxDof, 0.3);
+  dds::q1(sent).assign(bounds::kMaxArms, 0.1);
+  dds::dq1(sent).assign(bounds::kMaxArms, -0.2);
+  dds::true_pose(sent).assign(bounds::kMaxDof, 0.3);
   DriveState received = make_sample<DriveState>();
 
   constexpr std::uint64_t kWarmUp = 20;
@@ -61,7 +61,7 @@ TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWar
   for (std::uint64_t k = 0; k < kWarmUp + kMeasured; ++k) {
     const bool measured = k >= kWarmUp;
     sent.sample(k);
-    sent.q1()[0] = static_cast<double>(k);
+    dds::q1(sent)[0] = static_cast<double>(k);
     {
       pgpc::test::MallocCounter counter;
       ASSERT_TRUE(writer.write(sent));
@@ -83,9 +83,9 @@ TEST_P(TakeAllocation, WaitAndTakeIntoAPreallocatedSampleAllocateNothingAfterWar
     ASSERT_EQ(waited, WaitResult::kReady) << "sample " << k;
     ASSERT_EQ(taken, TakeResult::kSample) << "sample " << k;
     ASSERT_EQ(received.sample(), k);
-    ASSERT_EQ(received.q1()[0], static_cast<double>(k));
-    ASSERT_EQ(received.q1().size(), bounds::kMaxArms);
-    ASSERT_EQ(received.true_pose().size(), bounds::kMaxDof);
+    ASSERT_EQ(dds::q1(received)[0], static_cast<double>(k));
+    ASSERT_EQ(dds::q1(received).size(), bounds::kMaxArms);
+    ASSERT_EQ(dds::true_pose(received).size(), bounds::kMaxDof);
   }
   EXPECT_EQ(take_allocations, 0u) << "over " << kMeasured << " takes";
   EXPECT_EQ(wait_allocations, 0u) << "over " << kMeasured << " waits";

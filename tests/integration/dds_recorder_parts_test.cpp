@@ -18,9 +18,9 @@ ReferenceWindow window(std::uint64_t k, int dof = 3, int horizon = 2, double val
   m.sample(k);
   m.dof(static_cast<std::uint32_t>(dof));
   m.horizon(static_cast<std::uint32_t>(horizon));
-  m.w(std::vector<double>(static_cast<std::size_t>(dof * horizon), value));
-  m.v(std::vector<double>(static_cast<std::size_t>(dof * horizon), 0.5 * value));
-  m.pose(std::vector<double>(static_cast<std::size_t>(dof), value));
+  dds::w(m).assign(static_cast<std::size_t>(dof * horizon), value);
+  dds::v(m).assign(static_cast<std::size_t>(dof * horizon), 0.5 * value);
+  dds::pose(m).assign(static_cast<std::size_t>(dof), value);
   return m;
 }
 
@@ -43,10 +43,10 @@ TEST(ReferenceRing, RefusesWrongSizesNonFiniteValuesStaleAndFarAheadWindows) {
   EXPECT_EQ(ring.put(window(1, 2, 2), 0), ReferenceRing::Put::kBadSize);  // wrong dof
   EXPECT_EQ(ring.put(window(1, 3, 3), 0), ReferenceRing::Put::kBadSize);  // wrong horizon
   ReferenceWindow short_w = window(1);
-  short_w.w().pop_back();
+  dds::w(short_w).pop_back();
   EXPECT_EQ(ring.put(short_w, 0), ReferenceRing::Put::kBadSize);
   ReferenceWindow nan_v = window(1);
-  nan_v.v()[0] = std::numeric_limits<double>::quiet_NaN();
+  dds::v(nan_v)[0] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(ring.put(nan_v, 0), ReferenceRing::Put::kNonFinite);
   EXPECT_EQ(ring.put(window(3), 4), ReferenceRing::Put::kStale);
   EXPECT_EQ(ring.put(window(4 + ReferenceRing::kSlots), 4), ReferenceRing::Put::kTooFarAhead);
@@ -58,21 +58,21 @@ TEST(ReferenceRing, RefusesWrongSizesNonFiniteValuesStaleAndFarAheadWindows) {
 DriveState state(std::uint64_t k) {
   DriveState m = dds::make_sample<DriveState>();
   m.sample(k);
-  m.true_pose(std::vector<double>{1e-6 * static_cast<double>(k), 0.0, 0.0});
+  dds::true_pose(m).assign({1e-6 * static_cast<double>(k), 0.0, 0.0});
   return m;
 }
 GeneralizedForce force(std::uint64_t k) {
   GeneralizedForce m = dds::make_sample<GeneralizedForce>();
   m.sample(k);
-  m.pose_estimate(std::vector<double>{0.0, 0.0, 0.0});
+  dds::pose_estimate(m).assign({0.0, 0.0, 0.0});
   m.sqrt_j(0.5);
   return m;
 }
 DriveCommand command(std::uint64_t k, double tau) {
   DriveCommand m = dds::make_sample<DriveCommand>();
   m.sample(k);
-  m.torque(std::vector<double>{tau, -tau, tau, -tau});
-  m.fm(std::vector<double>{0.0, 0.0, 0.0});
+  dds::torque(m).assign({tau, -tau, tau, -tau});
+  dds::fm(m).assign({0.0, 0.0, 0.0});
   return m;
 }
 void full_sample(SampleTable& t, std::uint64_t k, double tau) {
@@ -128,7 +128,7 @@ TEST(SampleTable, MessagesBeyondTheRunOrOfTheWrongSizeOrTwiceAreIgnoredAndCounte
   SampleTable t(3, 4, 5);
   t.put(state(7));  // beyond K
   DriveCommand wrong = command(0, 1.0);
-  wrong.torque().pop_back();  // 3 torques for 4 drives
+  dds::torque(wrong).pop_back();  // 3 torques for 4 drives
   t.put(wrong);
   t.put(state(0));
   t.put(state(0));  // twice

@@ -58,7 +58,7 @@ TEST_P(DriveCommandRoundTrip, ReaderGetsEveryFieldTheWriterSent) {
   sent.sample(42);
   sent.stamp_ns(1'234'567'890'123);
   sent.state_stamp_ns(1'234'567'000'000);
-  sent.torque() = {0.5, -1.25, 3.0, -0.0625};
+  dds::torque(sent).assign({0.5, -1.25, 3.0, -0.0625});
   sent.allocation_status(7);
   ASSERT_TRUE(writer.write(sent));
 
@@ -67,7 +67,9 @@ TEST_P(DriveCommandRoundTrip, ReaderGetsEveryFieldTheWriterSent) {
   EXPECT_EQ(received.sample(), 42u);
   EXPECT_EQ(received.stamp_ns(), 1'234'567'890'123);
   EXPECT_EQ(received.state_stamp_ns(), 1'234'567'000'000);
-  EXPECT_EQ(received.torque(), (std::vector<double>{0.5, -1.25, 3.0, -0.0625}));
+  const ConstCounted torque = dds::torque(received);
+  EXPECT_EQ(std::vector<double>(torque.begin(), torque.end()),
+            (std::vector<double>{0.5, -1.25, 3.0, -0.0625}));
   EXPECT_EQ(received.allocation_status(), 7u);
   EXPECT_EQ(reader.take(received), TakeResult::kNoData);
 }
@@ -79,28 +81,29 @@ INSTANTIATE_TEST_SUITE_P(Transports, DriveCommandRoundTrip,
                            return std::string(to_string(param_info.param.transport));
                          });
 
-TEST(DdsWriter, RefusesASequenceLongerThanItsIdlBound) {
+TEST(DdsWriter, RefusesACountBeyondItsArraysBound) {
   Participant participant(test_options(102, Transport::kShm, "bounds"));
   Writer<DriveCommand> commands(participant);
   Writer<ReferenceWindow> references(participant);
 
   DriveCommand command = make_sample<DriveCommand>();
-  command.torque().assign(bounds::kMaxArms + 1, 0.0);
+  EXPECT_FALSE(dds::torque(command).assign(bounds::kMaxArms + 1, 0.0));  // the view refuses
+  command.torque_count(bounds::kMaxArms + 1);                            // a raw count
   EXPECT_FALSE(commands.write(command));
-  command.torque().assign(bounds::kMaxArms, 0.0);
+  ASSERT_TRUE(dds::torque(command).assign(bounds::kMaxArms, 0.0));
   EXPECT_TRUE(commands.write(command));
 
   ReferenceWindow window = make_sample<ReferenceWindow>();
-  window.w().assign(bounds::kMaxWindow + 1, 0.0);
+  window.w_count(bounds::kMaxWindow + 1);
   EXPECT_FALSE(references.write(window));
-  window.w().assign(bounds::kMaxWindow, 0.0);
+  ASSERT_TRUE(dds::w(window).assign(bounds::kMaxWindow, 0.0));
   EXPECT_TRUE(references.write(window));
 
-  // Fast DDS itself would send this one: the total size is under the type's maximum.
+  // Fast DDS itself would send this one: a count is just an integer to it.
   Writer<GeneralizedForce> forces(participant);
   GeneralizedForce force = make_sample<GeneralizedForce>();
-  force.u().assign(2, 0.0);
-  force.pose_estimate().assign(2 * bounds::kMaxDof, 0.0);
+  ASSERT_TRUE(dds::u(force).assign(2, 0.0));
+  force.pose_estimate_count(2 * bounds::kMaxDof);
   EXPECT_FALSE(forces.write(force));
 
   EXPECT_EQ(commands.out_of_bounds(), 1u);
@@ -130,7 +133,8 @@ TEST(DdsLockstep, KeepLastOneLosesNoSampleWhenTheProducerWaitsForTheReply) {
       if (wait_and_take(state_reader, state) != TakeResult::kSample) return;
       answered.push_back(state.sample());
       command.sample(state.sample());
-      command.torque() = state.q1();
+      const ConstCounted q1 = dds::q1(state);
+      dds::torque(command).assign(q1.begin(), q1.end());
       if (!command_writer.write(command)) return;
     }
   });
@@ -140,11 +144,11 @@ TEST(DdsLockstep, KeepLastOneLosesNoSampleWhenTheProducerWaitsForTheReply) {
   std::uint64_t replies = 0;
   for (std::uint64_t k = 0; k < kSamples; ++k) {
     state.sample(k);
-    state.q1() = {static_cast<double>(k), 0.5};
+    dds::q1(state).assign({static_cast<double>(k), 0.5});
     ASSERT_TRUE(state_writer.write(state));
     ASSERT_EQ(wait_and_take(command_reader, command), TakeResult::kSample) << "sample " << k;
     ASSERT_EQ(command.sample(), k);
-    ASSERT_EQ(command.torque().front(), static_cast<double>(k));
+    ASSERT_EQ(dds::torque(command)[0], static_cast<double>(k));
     ++replies;
   }
   allocator.join();
@@ -170,7 +174,7 @@ TEST(DdsLockstep, ReferenceLockstepProfileHoldsThePlannerBackInsteadOfDropping) 
     ReferenceWindow window = make_sample<ReferenceWindow>();
     window.dof(3);
     window.horizon(64);
-    window.w().assign(192, 0.25);
+    dds::w(window).assign(192, 0.25);
     for (std::uint64_t k = 0; k < kWindows && !give_up; ++k) {
       window.sample(k);
       window.last(k + 1 == kWindows);

@@ -75,21 +75,22 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
   const std::map<std::uint64_t, std::vector<Injection>> plan = {
       {100,
        {{"NaN torque", false,
-         [](DriveCommand& c, std::uint64_t) { c.torque()[1] = std::nan(""); }}}},
+         [](DriveCommand& c, std::uint64_t) { dds::torque(c)[1] = std::nan(""); }}}},
       {200,
        {{"one torque too few", false,
-         [](DriveCommand& c, std::uint64_t) { c.torque().pop_back(); }},
+         [](DriveCommand& c, std::uint64_t) { dds::torque(c).pop_back(); }},
         {"one torque too many", false,
-         [](DriveCommand& c, std::uint64_t) { c.torque().push_back(0.0); }}}},
+         [](DriveCommand& c, std::uint64_t) { dds::torque(c).push_back(0.0); }}}},
       {300,
        {{"command for an older sample", true,
          [](DriveCommand& c, std::uint64_t k) {
            c.sample(k - 1);
-           for (double& t : c.torque()) t = 0.5;  // ten times the run's largest torque
+           for (double& t : dds::torque(c)) t = 0.5;  // ten times the run's largest torque
          }}}},
       {400,
-       {{"infinite torque", false, [inf](DriveCommand& c, std::uint64_t) { c.torque()[0] = -inf; }},
-        {"empty torque", false, [](DriveCommand& c, std::uint64_t) { c.torque().clear(); }}}},
+       {{"infinite torque", false,
+         [inf](DriveCommand& c, std::uint64_t) { dds::torque(c)[0] = -inf; }},
+        {"empty torque", false, [](DriveCommand& c, std::uint64_t) { dds::torque(c).clear(); }}}},
   };
   // Sent right after the good command of sample k, all at once (no waiting between them): a
   // dropped command must never displace the genuine one of its sample (issue 12, point 3). The
@@ -98,13 +99,13 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
   const std::map<std::uint64_t, std::vector<Injection>> after_plan = {
       {420,
        {{"NaN torque after the good one", false,
-         [](DriveCommand& c, std::uint64_t) { c.torque()[0] = std::nan(""); }},
+         [](DriveCommand& c, std::uint64_t) { dds::torque(c)[0] = std::nan(""); }},
         {"second command for the sample", false,
          [](DriveCommand& c, std::uint64_t) {
-           for (double& t : c.torque()) t = 0.5;
+           for (double& t : dds::torque(c)) t = 0.5;
          }},
         {"empty torque after the good one", false,
-         [](DriveCommand& c, std::uint64_t) { c.torque().clear(); }}}},
+         [](DriveCommand& c, std::uint64_t) { dds::torque(c).clear(); }}}},
   };
   std::uint64_t planned = 0, planned_stale = 0;
   for (const auto* p : {&plan, &after_plan}) {
@@ -182,7 +183,7 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
                      << plant_log();
     ASSERT_EQ(state.sample(), k);
     const Eigen::VectorXd true_pose = Eigen::Map<const Eigen::VectorXd>(
-        state.true_pose().data(), static_cast<Eigen::Index>(state.true_pose().size()));
+        dds::true_pose(state).data(), static_cast<Eigen::Index>(dds::true_pose(state).size()));
     const double diff = max_abs_difference(true_pose, row.true_pose);
     if (!(diff <= kPoseTolerance_m) && first_bad_row == reference.size()) first_bad_row = k;
     max_pose_diff = std::max(max_pose_diff, diff);
@@ -191,8 +192,8 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
       command.sample(k);
       command.state_stamp_ns(state.stamp_ns());
       command.stamp_ns(dds::monotonic_ns());
-      command.torque().assign(row.torque.data(), row.torque.data() + row.torque.size());
-      command.fm().assign(row.FM.data(), row.FM.data() + row.FM.size());
+      dds::torque(command).assign(row.torque.data(), row.torque.data() + row.torque.size());
+      dds::fm(command).assign(row.FM.data(), row.FM.data() + row.FM.size());
       command.allocation_status(0);
     };
     if (const auto it = plan.find(k); it != plan.end()) {
@@ -207,7 +208,7 @@ TEST(MalformedDriveCommand, IsDroppedCountedAndNeverReachesThePlantIntegrator) {
       }
     }
     fill_good();
-    ASSERT_EQ(command.torque().size(), m);
+    ASSERT_EQ(dds::torque(command).size(), m);
     ASSERT_TRUE(commands.write(command));
     if (const auto it = after_plan.find(k); it != after_plan.end()) {
       for (const Injection& injection : it->second) {

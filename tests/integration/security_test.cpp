@@ -192,7 +192,7 @@ class Intruder {
     std::uint64_t k = 0;
     while (!stop_) {
       command.sample(k);
-      command.torque().assign(4, 0.5);  // ten times the run's largest torque
+      dds::torque(command).assign(4, 0.5);  // ten times the run's largest torque
       command.allocation_status(0);
       ++attempts_;
       if (commands_) {

@@ -10,9 +10,9 @@
 //
 // Checks: the five channels (topic, cdr, schema pgpc::<Type>, omgidl), statistics equal what was
 // read, a message index entry per message, the time-base metadata; per sample topic one message
-// per log.csv row with the same sample numbers; every DriveCommand's torques equal log.csv's
-// tau_* to the last bit; publish_time = the message's stamp_ns. Prints the figures and exits 0,
-// or names the first failed check and exits 1.
+// per log.csv row with the same sample numbers; every DriveCommand's torques (the torque_count
+// first values of its fixed array) equal log.csv's tau_* to the last bit; publish_time = the
+// message's stamp_ns. Prints the figures and exits 0, or names the first failed check and exits 1.
 //
 //   node tests/mcap/check_run.js --modules build/npm/node_modules RUN_DIR
 
@@ -143,7 +143,9 @@ async function main() {
       samples.get(topic).push(BigInt(decoded.sample));
     }
     if (topic === 'pgpc/drive_command' && !commands.has(BigInt(decoded.sample))) {
-      commands.set(BigInt(decoded.sample), Array.from(decoded.torque));
+      // A plain type (idl/topic_bounds.idl): a fixed array and the count of its used values.
+      commands.set(BigInt(decoded.sample),
+                   Array.from(decoded.torque).slice(0, Number(decoded.torque_count)));
     }
     if (topic === 'pgpc/status') {
       check(typeof decoded.name === 'string' && decoded.name.length > 0,

@@ -31,6 +31,17 @@ class WriterEndpoint {
   WriterEndpoint& operator=(const WriterEndpoint&) = delete;
 
   bool write(const void* sample) noexcept;
+  /// A sample lent from the writer's pool (data sharing: the shared-memory segment the readers
+  /// of this host read), raw memory of the type's size; nullptr when the type is not plain or
+  /// the pool has no free sample now. Pass it to write_loan() (or discard_loan()).
+  void* loan() noexcept;
+  /// Writes a lent sample; the pool takes it back whether or not the write succeeded.
+  bool write_loan(void* sample) noexcept;
+  void discard_loan(void* sample) noexcept;
+  /// The type is plain (loans possible) and data sharing is on for this writer (security off,
+  /// shm transport, profile not OFF): readers on this host read the writer's pool.
+  bool loans() const noexcept;
+  bool data_sharing() const noexcept;
   std::size_t matched() const noexcept;
   bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const;
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
@@ -49,6 +60,11 @@ class ReaderEndpoint {
   ReaderEndpoint& operator=(const ReaderEndpoint&) = delete;
 
   TakeResult take(void* sample) noexcept;
+  /// The oldest unread sample on loan (no copy, no deserialization: with data sharing it lies in
+  /// the writer's segment); kSample sets `sample`, valid until return_loan(). Plain types only.
+  TakeResult take_loan(const void*& sample) noexcept;
+  void return_loan() noexcept;
+  bool data_sharing() const noexcept;
   WaitResult wait(std::chrono::nanoseconds timeout) noexcept;
   std::size_t matched() const noexcept;
   bool wait_for_matched(std::size_t count, std::chrono::milliseconds timeout) const;
