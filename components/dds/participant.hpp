@@ -30,7 +30,8 @@ struct ParticipantImpl;
 enum class Transport {
   /// Shared memory between processes of one host plus UDPv4 on `interfaces` (what Fast DDS's
   /// built-in transports are, built by hand so UDP can be validated and kept to those
-  /// interfaces); data sharing as the profiles say (automatic by default).
+  /// interfaces); data sharing as the profiles say (AUTOMATIC for the plain loop topics:
+  /// writers lend from a shared-memory segment the readers of this host read; README.md).
   kShm,
   /// UDPv4 only, data sharing off on every endpoint (Fast DDS would otherwise switch data
   /// sharing on by itself for our bounded types on one host). For network namespaces, and
@@ -83,7 +84,8 @@ struct ParticipantOptions {
   RtpsLimits rtps_limits;
   /// DDS Security on with these files; empty: off (no authentication, nothing encrypted).
   /// With it on, data sharing is off on every endpoint (Fast DDS refuses it under
-  /// protection): samples go as protected RTPS over SHM or UDP.
+  /// protection): samples go as protected RTPS over SHM or UDP (writers still lend from their
+  /// own pool).
   std::optional<SecurityFiles> security;
   /// Discovery: kMulticast (simple discovery, Fast DDS's default), kServer (a client of the
   /// Fast DDS Discovery Server at discovery_server "IP:PORT", server id 0, the GUID prefix

@@ -28,6 +28,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -36,7 +38,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -62,7 +64,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -79,6 +81,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -87,7 +91,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -113,7 +117,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -130,6 +134,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -138,7 +144,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -166,7 +172,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -183,6 +189,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -191,7 +199,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -217,7 +225,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -234,6 +242,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -242,7 +252,7 @@
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -265,7 +275,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -282,6 +292,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -290,7 +302,7 @@
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -308,6 +320,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -316,7 +330,7 @@
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -334,6 +348,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>64</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -342,7 +358,7 @@
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -365,7 +381,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>

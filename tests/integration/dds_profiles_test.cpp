@@ -9,6 +9,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -178,23 +179,31 @@ TEST_F(ShippedProfiles, StatusIsTransientLocalSoALateLauncherSeesTheState) {
 }
 
 // Every profile TopicTraits<T>::profile() names, in both timing modes: in the file (writer_qos
-// and reader_qos fail the test otherwise), and without data sharing.
-TEST_F(ShippedProfiles, DataSharingIsOffEverywhere) {
-  const auto check = [this](auto traits) {
+// and reader_qos fail the test otherwise). Data sharing AUTOMATIC for the plain sample-bound
+// topics, with every writer's pool 65 samples beyond its history (a data-sharing reader reads
+// the sample in the writer's pool when it takes it: the pool must also hold what the deepest
+// reader, the recorder's 64, keeps; QOS.md); OFF for pgpc/status.
+TEST_F(ShippedProfiles, DataSharingIsAutomaticForThePlainTopicsWithRoomForTheReadersHistories) {
+  const auto check = [this](auto traits, fdds::DataSharingKind expected) {
     using Traits = decltype(traits);
     for (const pgpc::TimingMode mode : {pgpc::TimingMode::kLockstep, pgpc::TimingMode::kRealtime}) {
       const pgpc::dds::TopicProfiles p = Traits::profile(mode);
       SCOPED_TRACE(std::string(Traits::kTopic) + ": " + p.writer + ", " + p.reader);
-      EXPECT_EQ(writer_qos(p.writer).data_sharing().kind(), fdds::OFF);
-      EXPECT_EQ(reader_qos(p.reader).data_sharing().kind(), fdds::OFF);
+      const fdds::DataWriterQos w = writer_qos(p.writer);
+      EXPECT_EQ(w.data_sharing().kind(), expected);
+      EXPECT_EQ(reader_qos(p.reader).data_sharing().kind(), expected);
+      if (expected != fdds::OFF) {
+        EXPECT_EQ(w.resource_limits().extra_samples, 65);
+      }
     }
   };
-  check(pgpc::dds::TopicTraits<ReferenceWindow>{});
-  check(pgpc::dds::TopicTraits<DriveState>{});
-  check(pgpc::dds::TopicTraits<GeneralizedForce>{});
-  check(pgpc::dds::TopicTraits<DriveCommand>{});
-  check(pgpc::dds::TopicTraits<ComponentStatus>{});
-  EXPECT_EQ(reader_qos(pgpc::dds::kRecorderReaderProfile).data_sharing().kind(), fdds::OFF);
+  check(pgpc::dds::TopicTraits<ReferenceWindow>{}, fdds::AUTO);
+  check(pgpc::dds::TopicTraits<DriveState>{}, fdds::AUTO);
+  check(pgpc::dds::TopicTraits<GeneralizedForce>{}, fdds::AUTO);
+  check(pgpc::dds::TopicTraits<DriveCommand>{}, fdds::AUTO);
+  check(pgpc::dds::TopicTraits<ComponentStatus>{}, fdds::OFF);
+  EXPECT_EQ(reader_qos(pgpc::dds::kRecorderReaderProfile).data_sharing().kind(), fdds::AUTO);
+  EXPECT_EQ(reader_qos(pgpc::dds::kRecorderReaderProfile).resource_limits().max_samples, 64);
 }
 
 TEST_F(ShippedProfiles, IntraprocessDeliveryIsOff) {

@@ -22,9 +22,14 @@ struct PaperCase {
   const char* name;
   const char* deploy;  ///< relative to the source tree
   int domain;
+  /// Run a copy of the file with `security: {enabled: false}`: the plain loop topics then go by
+  /// data sharing with loans (components/dds/README.md), which must not change a byte either.
+  bool security_off = false;
 };
 
-void PrintTo(const PaperCase& c, std::ostream* os) { *os << c.deploy << " on domain " << c.domain; }
+void PrintTo(const PaperCase& c, std::ostream* os) {
+  *os << c.deploy << (c.security_off ? " with security off" : "") << " on domain " << c.domain;
+}
 
 class LockstepLaunch : public ::testing::TestWithParam<PaperCase> {};
 
@@ -33,7 +38,12 @@ TEST_P(LockstepLaunch, ReproducesGpcOfflineSampleForSample) {
   const PaperCase& c = GetParam();
   TempDir dir(std::string("lockstep_") + c.name);
   ProcessSweeper sweeper(dir.path());
-  const std::string deploy = source_path(c.deploy);
+  std::string deploy = source_path(c.deploy);
+  if (c.security_off) {
+    DeployConfig insecure = load_deploy(deploy);
+    insecure.security.enabled = false;
+    deploy = write_deploy_file(dir.file("insecure.yaml"), insecure, c.domain);
+  }
 
   const RunOutcome offline = run_offline(deploy, dir.file("offline"));
   ASSERT_TRUE(offline.status.ok()) << "gpc_offline: " << offline.status.describe() << "\n"
@@ -93,7 +103,9 @@ TEST_P(LockstepLaunch, ReproducesGpcOfflineSampleForSample) {
 INSTANTIATE_TEST_SUITE_P(PaperFigures, LockstepLaunch,
                          ::testing::Values(PaperCase{"fig3a", "deploy/sim.yaml", 110},
                                            PaperCase{"fig3b", "deploy/paper/fig3b.yaml", 111},
-                                           PaperCase{"fig4", "deploy/paper/fig4.yaml", 112}),
+                                           PaperCase{"fig4", "deploy/paper/fig4.yaml", 112},
+                                           PaperCase{"fig3a_security_off", "deploy/sim.yaml", 214,
+                                                     true}),
                          [](const ::testing::TestParamInfo<PaperCase>& param_info) {
                            return std::string(param_info.param.name);
                          });
