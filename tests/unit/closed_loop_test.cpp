@@ -243,6 +243,25 @@ RunSetup five_drive_setup(const std::string& controller) {
   return setup;
 }
 
+/// The drives that lost their margin are named (AllocationResult's lost_sign, logged), and
+/// only where the allocation says so: the bit of drive i is set exactly where its torque is
+/// below tau_min on its sign's side.
+void expect_lost_signs_named(const RunSetup& setup, const LoopResult& run) {
+  const double tau_min = setup.allocator.allocation.tau_min;
+  const Eigen::VectorXd& signs = setup.allocator.allocation.signs;
+  for (const LogRow& row : run.log.rows()) {
+    if (row.allocation_status == "sign_infeasible") {
+      EXPECT_NE(row.lost_sign, 0u) << "k " << row.k;
+    } else {
+      EXPECT_EQ(row.lost_sign, 0u) << "k " << row.k;
+    }
+    for (Eigen::Index i = 0; i < row.torque.size(); ++i) {
+      const bool below = signs(i) * row.torque(i) < tau_min - 1e-9;
+      EXPECT_EQ(below, (row.lost_sign >> i & 1u) != 0) << "k " << row.k << " drive " << i;
+    }
+  }
+}
+
 TEST(Antibacklash, WhereTheSignsCannotAllHoldThePreloadIsGivenUpAsARamp) {
   const RunSetup with = five_drive_setup("antibacklash_5");
   const LoopResult ab = OfflineLoop(with).run();
@@ -256,20 +275,7 @@ TEST(Antibacklash, WhereTheSignsCannotAllHoldThePreloadIsGivenUpAsARamp) {
   EXPECT_LE(step_ab, 2.0 * step_plain);
   EXPECT_EQ(ab.summary.limit_hit_samples, 0);
   EXPECT_TRUE(ab.summary.passed) << ab.summary.verdict;
-  // The drives that lost their margin are named, and only where the allocation says so.
-  const double tau_min = with.allocator.allocation.tau_min;
-  const Eigen::VectorXd& signs = with.allocator.allocation.signs;
-  for (const LogRow& row : ab.log.rows()) {
-    if (row.allocation_status == "sign_infeasible") {
-      EXPECT_NE(row.lost_sign, 0u) << "k " << row.k;
-    } else {
-      EXPECT_EQ(row.lost_sign, 0u) << "k " << row.k;
-    }
-    for (Eigen::Index i = 0; i < row.torque.size(); ++i) {
-      const bool below = signs(i) * row.torque(i) < tau_min - 1e-9;
-      EXPECT_EQ(below, (row.lost_sign >> i & 1u) != 0) << "k " << row.k << " drive " << i;
-    }
-  }
+  expect_lost_signs_named(with, ab);
 }
 
 TEST(Antibacklash, UnderTheTrackingCriterionTheRateBoundKeepsTheStepWithinTwiceThePlainOne) {
@@ -287,6 +293,7 @@ TEST(Antibacklash, UnderTheTrackingCriterionTheRateBoundKeepsTheStepWithinTwiceT
   EXPECT_EQ(ab.summary.limit_hit_samples, 0);
   EXPECT_TRUE(ab.summary.passed) << ab.summary.verdict;
   EXPECT_LE(ab.summary.max_tracking_error_m, 2.0 * plain.summary.max_tracking_error_m);
+  expect_lost_signs_named(with, ab);  // rate_before_margins: the same naming
 }
 
 TEST(Antibacklash, APreferredPreviousPreloadRelaxesInsteadOfWindingUp) {
