@@ -129,9 +129,12 @@ def criteria_and_observer(binary, out):
     default = os.path.join(ROOT, "config/controllers/default.yaml")
     ab = [("  antibacklash: false", "  antibacklash: true\n  signs: [1, -1, 1, -1]\n  tau_min: 0.5")]
     paper = [("criterion: tracking ", "criterion: paper    "), ("  velocity_samples: 0.2", "#"),
-             ("  observer: {enabled: true, gain: 1.0}", "#")]
+             ("  observer: {enabled: true, gain: 1.0, acceleration_trend: true}", "#")]
     direct = [("design: two_step ", "design: direct   ")]
-    no_obs = [("observer: {enabled: true, gain: 1.0}", "observer: {enabled: false}")]
+    no_obs = [("observer: {enabled: true, gain: 1.0, acceleration_trend: true}", "observer: {enabled: false}")]
+    # The Kalman form: the encoders' velocity noise declared (disturbance_observer.hpp).
+    kalman = [("observer: {enabled: true, gain: 1.0, acceleration_trend: true}",
+               "observer: {enabled: true, velocity_noise: 1.0e-3, disturbance_noise: 0.05}")]
     pairs = [("two-step", []), ("two-step, antibacklash", ab), ("direct", direct)]
     lines = ["", "## The tracking criterion (default) against the paper's (9)", "",
              "The laboratory robot, the default path with a 3 s dwell appended, ideal plant, "
@@ -193,9 +196,10 @@ def criteria_and_observer(binary, out):
               ", model_error: {link_mass_scale: 1.2, payload: {mass: 0.5}}", "default", []),
              ("with_drives, no backlash, no quantisation or noise", plants[1], "", "default", []),
              ("with_drives, no backlash", plants[0], "", "default", []),
-             ("with_drives", drives_plant, "", "default + antibacklash", ab)]
+             ("with_drives", drives_plant, "", "default + antibacklash", ab),
+             ("with_drives", drives_plant, "", "default + antibacklash, Kalman form", ab + kalman)]
     for label, plant, extra_plant, ctrl_label, ctrl_rep in cases:
-        for obs, rep in (("on", []), ("off", no_obs)):
+        for obs, rep in (("on", []), ("off", no_obs)) if ctrl_rep != ab + kalman else (("on", []),):
             name = "observer_%s_%s_%s" % (obs, re.sub(r"[^a-z0-9]+", "_", label), len(ctrl_rep))
             ctrl = variant_controller(out, name, "default.yaml", ctrl_rep + rep)
             d = offline_variant(binary, out, name, ctrl, plant, trajectory, extra_plant)
@@ -211,12 +215,16 @@ def criteria_and_observer(binary, out):
     lines += ["", "The encoders read the motor side, so the gears' twist (here about 9 um at the "
               "platform) is in the estimate error, and no estimate from them removes it; the "
               "encoder noise makes the lambda = 1e-12 law dither at rest (the sign changes of the "
-              "last row), with or without the observer. The model error is an inertia error, "
+              "last rows), with or without the observer. The model error is an inertia error, "
               "proportional to the acceleration, which a constant-force estimate follows a sample "
-              "late: the observer removes about 85 % of it, not all. With the gear play the "
-              "default lambda = 1e-12 law with antibacklash is not a tuning for this plant (it "
-              "loses the path); config/controllers/fig5.yaml is (lambda = 1e-10, smoothing), and "
-              "the observer, a linear estimate, does not help against the play's nonlinearity."]
+              "late; the default observer's acceleration trend (the force's fitted change with "
+              "the planned acceleration) removes most of the rest, but not in the first samples "
+              "of the motion, before it is learned. With the gear play the deadbeat observer lets "
+              "the encoders' velocity noise carry the drives across the play (limits hit; the trend makes "
+              "that worse); the "
+              "Kalman form, its gain from the velocity noise the controller declares "
+              "(1e-3 rad/s) and a slow disturbance (0.05 rad/s^2 per sample), tracks near the "
+              "estimate error (last row)."]
     return lines, checks
 
 

@@ -6,12 +6,28 @@
 #     50 Hz for as long as the robot rests. The velocity term removes that freedom.
 #   observer: the generalized force the model lacks (friction, rotor inertia, an unknown
 #     payload), estimated from the encoders and added to the free response f (offset-free).
+#     Its keys (components/core/control/disturbance_observer.hpp):
+#       enabled          on under tracking, off under paper
+#       gain             (0, 1]: the share of the last innovation taken per sample (1: deadbeat)
+#       velocity_weight  [s] the velocity rows' weight in the fit of the force (1)
+#       max_disturbance  [N, N m] bound of |d^_i| (0: none)
+#       velocity_gain    (0, 1]: L of the fixed-gain velocity filter (1: the reading as it is)
+#       acceleration_trend  the force predicted for the coming sample moves with the planned
+#                        acceleration, d^ + Theta (a(k) - a(k-1)), Theta fitted online (an
+#                        inertia error); nothing at rest. trend_memory [s] the fit's time
+#                        constant (1), trend_regularisation its eps (1e-12).
+#       velocity_noise, disturbance_noise  the Kalman form: a steady-state Kalman filter of
+#                        the velocity and the force, its gain from the encoders' velocity noise
+#                        at the joint [rad/s, std] and the change of the force's acceleration
+#                        per sample [rad/s^2, std]; instead of gain and velocity_gain. Both or
+#                        neither. A geared robot with play: {velocity_noise: 1.0e-3,
+#                        disturbance_noise: 0.05} on the with_drives encoders (README, issue 10).
 # config/controllers/fig*.yaml keep `criterion: paper` for the reproduction of Figs. 3-5.
 name: default
 gpc:
   criterion: tracking    # tracking (default) | paper: the paper's (9) exactly
   velocity_samples: 0.2  # q_v = (0.2 Ts)^2: a velocity error weighs as the pose error it makes in Ts/5
-  observer: {enabled: true, gain: 1.0}   # d^ corrected by the whole last innovation per sample
+  observer: {enabled: true, gain: 1.0, acceleration_trend: true}   # deadbeat d^, plus its trend
   design: two_step       # two_step: inputs FM, drives by (17) | direct: inputs are drive torques
   solver: square_root    # square_root (13)-(16), structured | square_root_dense | classical (11)
   horizon: 10            # N

@@ -387,19 +387,26 @@ TEST(PathController, StepAllocatesNothing) {
   if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
   const RobotModel model = load_shipped_robot("planar_4rrr");
   // Every solver, both designs; the paper criterion with smoothing (the structured law carries
-  // u_{j-1} in its state) and the tracking criterion with the observer (velocity rows).
+  // u_{j-1} in its state) and the tracking criterion with the observer (velocity rows), with its
+  // acceleration trend and in its Kalman form.
   for (const Design design : {Design::kTwoStep, Design::kDirect}) {
     for (const Solver solver :
          {Solver::kClassical, Solver::kSquareRoot, Solver::kSquareRootDense}) {
-      for (const Criterion criterion : {Criterion::kPaper, Criterion::kTracking}) {
+      for (const int variant : {0, 1, 2}) {  // paper; tracking with the trend; Kalman form
+        const Criterion criterion = variant == 0 ? Criterion::kPaper : Criterion::kTracking;
         ControllerSettings cs;
         cs.design = design;
         cs.law.solver = solver;
         cs.criterion = criterion;
         cs.law.smoothing = criterion == Criterion::kPaper ? 1e-6 : 0.0;
         cs.observer.enabled = criterion == Criterion::kTracking;
+        cs.observer.acceleration_trend = variant == 1;
+        if (variant == 2) {
+          cs.observer.velocity_noise = 1e-3;
+          cs.observer.disturbance_noise = 0.05;
+        }
         SCOPED_TRACE(std::string(to_string(design)) + " " + to_string(solver) + " " +
-                     to_string(criterion));
+                     to_string(criterion) + " observer variant " + std::to_string(variant));
         PathController controller;
         controller.configure(model, cs, kTs);
         controller.reset(test_pose(model, 0.0, 0.0, 0.0));

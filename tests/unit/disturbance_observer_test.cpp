@@ -1,5 +1,8 @@
 // The disturbance observer (control/disturbance_observer.hpp) on exact linear models.
 
+#include <cmath>
+#include <random>
+
 #include <gtest/gtest.h>
 
 #include "control/disturbance_observer.hpp"
@@ -30,7 +33,7 @@ TEST(DisturbanceObserver, AConstantForceIsFoundAfterOneSampleWithGainOne) {
   const int n = 3;
   const DiscreteModel m = double_integrator(n, 0.01, 4.0);
   DisturbanceObserver observer;
-  observer.configure(n, ObserverSettings{});
+  observer.configure(n, ObserverSettings{}, 0.01);
   const Eigen::Vector3d force(0.7, -1.3, 0.05), u(0.2, 0.1, -0.02);
   StateVector X = StateVector::Zero(2 * n);
   for (int k = 0; k < 3; ++k) {
@@ -47,7 +50,7 @@ TEST(DisturbanceObserver, ASmallerGainConvergesGeometrically) {
   ObserverSettings s;
   s.gain = 0.25;
   DisturbanceObserver observer;
-  observer.configure(n, s);
+  observer.configure(n, s, 0.01);
   const Eigen::Vector2d force(2.0, -1.0), u = Eigen::Vector2d::Zero();
   StateVector X = StateVector::Zero(2 * n);
   for (int k = 1; k <= 20; ++k) {
@@ -66,7 +69,7 @@ TEST(DisturbanceObserver, SwitchedOffItEstimatesNothing) {
   ObserverSettings s;
   s.enabled = false;
   DisturbanceObserver observer;
-  observer.configure(3, s);
+  observer.configure(3, s, 0.01);
   observer.remember(m, m.B, StateVector::Zero(6), Eigen::Vector3d::Zero());
   observer.update(StateVector::Constant(6, 1.0));
   EXPECT_TRUE(observer.disturbance().isZero(0.0));
@@ -78,7 +81,7 @@ TEST(DisturbanceObserver, AVelocityGainTakesThatShareOfTheVelocityInnovation) {
   ObserverSettings s;
   s.velocity_gain = 0.25;
   DisturbanceObserver observer;
-  observer.configure(n, s);
+  observer.configure(n, s, 0.01);
   const Eigen::Vector2d u(0.3, -0.2);
   const StateVector X0 = StateVector::Zero(2 * n);
   observer.remember(m, m.B, X0, u);
@@ -95,10 +98,120 @@ TEST(DisturbanceObserver, AVelocityGainTakesThatShareOfTheVelocityInnovation) {
             1e-12);
   // Gain 1 (the default): the state is the measurement.
   DisturbanceObserver plain;
-  plain.configure(n, ObserverSettings{});
+  plain.configure(n, ObserverSettings{}, 0.01);
   plain.remember(m, m.B, X0, u);
   ASSERT_TRUE(plain.update(measured));
   EXPECT_TRUE(plain.state().isApprox(measured, 0.0));
+}
+
+/// The steady-state error covariance of the per-DOF filter [v; a] with the gain K (any
+/// stabilising one): the fixed point of P = (I - K H) (F P F^T + Q) (I - K H)^T + K R K^T.
+Eigen::Matrix2d error_covariance(const Eigen::Vector2d& K, double Ts, double sv, double sa) {
+  Eigen::Matrix2d F;
+  F << 1.0, Ts, 0.0, 1.0;
+  const Eigen::RowVector2d H(1.0, 0.0);
+  Eigen::Matrix2d Q = Eigen::Matrix2d::Zero();
+  Q(1, 1) = sa * sa;
+  const Eigen::Matrix2d IKH = Eigen::Matrix2d::Identity() - K * H;
+  Eigen::Matrix2d P = Eigen::Matrix2d::Zero();
+  for (int i = 0; i < 100000; ++i) {
+    P = IKH * (F * P * F.transpose() + Q) * IKH.transpose() + sv * sv * K * K.transpose();
+  }
+  return P;
+}
+
+TEST(DisturbanceObserver, TheKalmanGainMinimisesTheSteadyStateErrorOfEveryComponent) {
+  // The with_drives encoders' velocity channel (1e-3 rad/s) and a disturbance whose
+  // acceleration changes by 0.5 rad/s^2 per sample: any other gain leaves a larger error.
+  const double Ts = 0.01, sv = 1e-3, sa = 0.5;
+  const Eigen::Vector2d K = steady_state_gain(Ts, sv, sa);
+  const Eigen::Matrix2d P = error_covariance(K, Ts, sv, sa);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector2d other =
+        K.cwiseProduct(Eigen::Vector2d(1.0 + 0.05 * uniform(rng), 1.0 + 0.05 * uniform(rng)));
+    const Eigen::Matrix2d Po = error_covariance(other, Ts, sv, sa);
+    // P_other - P is positive semi-definite: every diagonal entry at least as large.
+    for (int i = 0; i < 2; ++i) EXPECT_GE(Po(i, i), P(i, i) * (1.0 - 1e-9)) << trial << " " << i;
+  }
+  EXPECT_GT(K(0), 0.0);
+  EXPECT_LT(K(0), 1.0);
+  EXPECT_LT(std::sqrt(P(0, 0)), sv);  // the filtered velocity is better than its reading
+  // Far more process noise than reading noise: the reading itself (gain 1, K_a -> 1 / Ts).
+  EXPECT_NEAR(steady_state_gain(Ts, 1e-9, 1e3)(0), 1.0, 1e-6);
+}
+
+TEST(DisturbanceObserver, TheKalmanFormFindsAConstantForceUnderNoisyEncoders) {
+  const int n = 2;
+  const double Ts = 0.01, mass = 0.4, sv = 1e-3;
+  const DiscreteModel m = double_integrator(n, Ts, mass);
+  ObserverSettings s;
+  s.velocity_noise = sv;
+  s.disturbance_noise = 0.01;  // K = [0.36; 8.0 1/s]: sqrt(0.36) sv on the velocity
+  DisturbanceObserver observer;
+  observer.configure(n, s, Ts);
+  const Eigen::Vector2d force(0.3, -0.2), u = Eigen::Vector2d::Zero();
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  StateVector X = StateVector::Zero(2 * n), estimate = X;
+  double velocity_error = 0.0, measured_error = 0.0;
+  int counted = 0;
+  for (int k = 0; k < 600; ++k) {
+    observer.remember(m, m.B, estimate, u);
+    X = step(m, X, u, force);
+    StateVector measured = X;
+    for (int i = 0; i < n; ++i) measured(n + i) += sv * normal(rng);
+    ASSERT_TRUE(observer.update(measured));
+    observer.extrapolate(Eigen::Vector2d::Zero());
+    estimate = observer.state();
+    if (k >= 300) {
+      velocity_error += (estimate.tail(n) - X.tail(n)).squaredNorm();
+      measured_error += (measured.tail(n) - X.tail(n)).squaredNorm();
+      ++counted;
+    }
+  }
+  // The force within 10 % (its estimate's noise: a fraction of M sv / Ts = 0.04 N), the
+  // velocity less noisy than its reading.
+  EXPECT_LT((observer.disturbance() - force).norm(), 0.1 * force.norm());
+  EXPECT_LT(std::sqrt(velocity_error / counted), 0.7 * std::sqrt(measured_error / counted));
+}
+
+TEST(DisturbanceObserver, AnAccelerationTrendPredictsAnInertiaErrorAndAddsNothingAtRest) {
+  // The plant is 30 % heavier than the model: the force the model lacks is -0.3 M a. The
+  // planned acceleration a(k) = sin(k Ts 2 pi); u makes the plant follow it exactly.
+  const int n = 1;
+  const double Ts = 0.01, mass = 2.0, plant_mass = 2.6;
+  const DiscreteModel m = double_integrator(n, Ts, mass);
+  ObserverSettings plain_settings, trend_settings;
+  trend_settings.acceleration_trend = true;
+  DisturbanceObserver plain, trend;
+  plain.configure(n, plain_settings, Ts);
+  trend.configure(n, trend_settings, Ts);
+  StateVector X = StateVector::Zero(2);
+  double a_prev = 0.0, plain_error = 0.0, trend_error = 0.0;
+  Eigen::VectorXd change(1);
+  for (int k = 0; k < 300; ++k) {
+    const double a = std::sin(2.0 * 3.141592653589793 * k * Ts);
+    change(0) = a - a_prev;
+    a_prev = a;
+    const double lacking = (mass - plant_mass) * a;  // d = M a - M_p a
+    const Eigen::VectorXd pp = plain.extrapolate(change), pt = trend.extrapolate(change);
+    if (k >= 100) {
+      plain_error = std::max(plain_error, std::abs(pp(0) - lacking));
+      trend_error = std::max(trend_error, std::abs(pt(0) - lacking));
+    }
+    const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, plant_mass * a);
+    plain.remember(m, m.B, X, u);
+    trend.remember(m, m.B, X, u);
+    X = step(m, X, u, Eigen::VectorXd::Constant(1, lacking));
+    ASSERT_TRUE(plain.update(X));
+    ASSERT_TRUE(trend.update(X));
+  }
+  EXPECT_NEAR(trend.trend()(0, 0), mass - plant_mass, 1e-6);
+  EXPECT_LT(trend_error, 0.01 * plain_error);
+  // At rest the planned acceleration does not change: the prediction is d^ itself.
+  EXPECT_TRUE(trend.extrapolate(Eigen::VectorXd::Zero(1)).isApprox(trend.disturbance(), 0.0));
 }
 
 TEST(DisturbanceObserver, UpdateAllocatesNothing) {
@@ -107,13 +220,30 @@ TEST(DisturbanceObserver, UpdateAllocatesNothing) {
   DisturbanceObserver observer;
   ObserverSettings s;
   s.velocity_gain = 0.5;
-  observer.configure(3, s);
+  observer.configure(3, s, 0.01);
   const StateVector X = StateVector::Constant(6, 0.001);
   const Eigen::Vector3d u(0.1, 0.2, 0.3);
+  ObserverSettings ks;
+  ks.velocity_noise = 1e-3;
+  ks.disturbance_noise = 1.0;
+  DisturbanceObserver kalman;
+  kalman.configure(3, ks, 0.01);
+  ObserverSettings ts;
+  ts.acceleration_trend = true;
+  DisturbanceObserver trend;
+  trend.configure(3, ts, 0.01);
+  const Eigen::Vector3d change(0.01, -0.02, 0.03);
+  const StateVector noisy = X + StateVector::Constant(6, 1e-6);
   test::MallocCounter counter;
   for (int k = 0; k < 5; ++k) {
     observer.remember(m, m.B, X, u);
     observer.update(X);
+    kalman.remember(m, m.B, X, u);
+    kalman.update(k % 2 == 0 ? X : noisy);
+    kalman.extrapolate(change);
+    trend.remember(m, m.B, X, u);
+    trend.update(k % 2 == 0 ? X : noisy);
+    trend.extrapolate(change);
   }
   EXPECT_EQ(counter.count(), 0u);
 }

@@ -160,7 +160,7 @@ std::string without_observer() {
   const std::string file = ::testing::TempDir() + "default_no_observer.yaml";
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string on = "observer: {enabled: true, gain: 1.0}";
+  const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
   const std::size_t at = text.find(on);
   EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
   if (at != std::string::npos) text.replace(at, on.size(), "observer: {enabled: false}");
@@ -183,6 +183,19 @@ std::string drives_plant(const std::string& name, bool encoders) {
   return file;
 }
 
+/// The default controller with the observer entry `observer` (the text after `observer: `).
+std::string default_with_observer(const std::string& name, const std::string& observer) {
+  const std::string file = ::testing::TempDir() + "default_observer_" + name + ".yaml";
+  std::ifstream in(source_path("config/controllers/default.yaml"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
+  const std::size_t at = text.find(on);
+  EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
+  if (at != std::string::npos) text.replace(at, on.size(), "observer: " + observer);
+  std::ofstream(file) << text;
+  return file;
+}
+
 TEST(OffsetFree, TheObserverRemovesMostOfAModelErrorTheControllerDoesNotKnow) {
   // Links 20 % heavier and a 0.5 kg payload on the platform, in the plant only.
   const std::string plant = source_path("config/plants/ideal.yaml") +
@@ -190,19 +203,30 @@ TEST(OffsetFree, TheObserverRemovesMostOfAModelErrorTheControllerDoesNotKnow) {
   const std::string with = source_path("config/controllers/default.yaml");
   const DwellRun matched = dwell_run("matched", with);
   const DwellRun observed = dwell_run("model_error", with, plant);
+  const DwellRun constant = dwell_run("model_error_no_trend",
+                                      default_with_observer("no_trend", "{enabled: true}"), plant);
   const DwellRun blind = dwell_run("model_error_off", without_observer(), plant);
   record("matched", matched);
   record("model_error_observer_on", observed);
+  record("model_error_observer_no_trend", constant);
   record("model_error_observer_off", blind);
   EXPECT_TRUE(observed.result.info.observer);
   EXPECT_FALSE(blind.result.info.observer);
   EXPECT_TRUE(observed.result.summary.passed) << observed.result.summary.verdict;
-  // Measured: 7.8 um against 57.7 um without the observer (matched: 0.61 um). The issue's
-  // target, 2x the matched run, is not met: the force the model lacks is an inertia error,
-  // proportional to the acceleration, and a constant-force estimate lags it by a sample.
+  // Measured: 2.58 um with the acceleration trend (the default), 7.8 um without it, 57.7 um
+  // with the observer off; matched 0.62 um. The target, 2x the matched run, is not met:
+  // the force the model lacks is an inertia error, proportional to the acceleration; a
+  // constant-force estimate lags it by a sample, and the trend's fit needs the first samples of
+  // the motion to learn Theta (the largest error is at t = 0.02 s; 1.39 um after 0.5 s).
   EXPECT_LE(observed.result.summary.max_tracking_error_m,
+            0.5 * constant.result.summary.max_tracking_error_m);
+  EXPECT_LE(constant.result.summary.max_tracking_error_m,
             0.2 * blind.result.summary.max_tracking_error_m);
+  EXPECT_LE(observed.result.summary.max_tracking_error_m,
+            5.0 * matched.result.summary.max_tracking_error_m);
+  // The trend adds nothing at rest (the planned acceleration does not change there).
   EXPECT_EQ(observed.rest.sign_changes, 0);
+  EXPECT_LE(observed.rest.max_step_share, 1e-4);
 }
 
 TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateError) {
@@ -220,12 +244,16 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
                  std::to_string(clean.result.summary.max_estimate_error_m * 1e6));
   RecordProperty("drives_encoders_estimate_error_um",
                  std::to_string(noisy.result.summary.max_estimate_error_m * 1e6));
-  // Measured: 14.2 um (29.6 um observer off) against a 9.2 um estimate error.
+  // Measured: 13.7 um (14.2 um without the trend, 29.6 um observer off) against a 9.2 um
+  // estimate error; the ideal plant's 0.62 um: the 1.5x is not met, the gears' twist
+  // is invisible to the motor-side encoders.
   EXPECT_LE(clean.result.summary.max_tracking_error_m,
             0.6 * clean_off.result.summary.max_tracking_error_m);
   EXPECT_LE(clean.result.summary.max_tracking_error_m,
             2.0 * clean.result.summary.max_estimate_error_m);
-  // Measured: 20.8 um against a 10.8 um estimate error, no allocation at the limit.
+  // Measured: 21.0 um against a 10.9 um estimate error, no allocation at the limit. Not met:
+  // the encoder noise makes the lambda = 1e-12 law dither at rest (947 sign changes), with the
+  // Kalman form too (its disturbance_noise 0.05: 27.6 um against 9.9 um, 912).
   EXPECT_LE(noisy.result.summary.max_tracking_error_m,
             2.0 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(noisy.result.summary.limit_hit_samples, 0);
@@ -238,7 +266,7 @@ std::string default_with_antibacklash(const std::string& name, const std::string
   const std::string file = ::testing::TempDir() + "default_ab_" + name + ".yaml";
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string on = "observer: {enabled: true, gain: 1.0}";
+  const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
   const std::size_t at = text.find(on);
   EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
   if (at != std::string::npos) text.replace(at, on.size(), "observer: " + observer);
@@ -275,25 +303,27 @@ TEST(OffsetFree, WithBacklashAndAntibacklashTheObserverDoesNotWindUpAtTheTorqueL
   EXPECT_LE(max_generalized_force(run.result.log), 200.0);
 }
 
-TEST(OffsetFree, WithBacklashAndAntibacklashTheVelocityFilterKeepsTheErrorNearTheEstimateError) {
-  // The same run with observer.velocity_gain 0.5: the encoders' velocity noise (1e-3 rad/s)
-  // no longer carries the drives across the play.
+TEST(OffsetFree, WithBacklashAndAntibacklashTheKalmanFormKeepsTheErrorNearTheEstimateError) {
+  // The controller declares its encoders' velocity noise (1e-3 rad/s at the joint, the
+  // datasheet) and a slow disturbance (0.05 rad/s^2 per sample): the Kalman gain
+  // (K_v = 0.64, K_a Ts = 0.30) no longer lets the velocity noise carry the drives across the play.
   const std::string plant = source_path("config/plants/with_drives.yaml");
-  const DwellRun filtered = dwell_run(
-      "drives_backlash_filtered",
-      default_with_antibacklash("filtered", "{enabled: true, gain: 1.0, velocity_gain: 0.5}"),
-      plant);
+  const DwellRun filtered =
+      dwell_run("drives_backlash_kalman",
+                default_with_antibacklash(
+                    "kalman", "{enabled: true, velocity_noise: 1.0e-3, disturbance_noise: 0.05}"),
+                plant);
   const DwellRun blind =
       dwell_run("drives_backlash_off", default_with_antibacklash("off", "{enabled: false}"), plant);
-  record("drives_backlash_filtered", filtered);
+  record("drives_backlash_kalman", filtered);
   record("drives_backlash_observer_off", blind);
-  RecordProperty("drives_backlash_filtered_estimate_error_um",
+  RecordProperty("drives_backlash_kalman_estimate_error_um",
                  std::to_string(filtered.result.summary.max_estimate_error_m * 1e6));
   RecordProperty("drives_backlash_observer_off_limit_hits",
                  std::to_string(blind.result.summary.limit_hit_samples));
-  // Measured: 64.6 um against a 61.0 um estimate error (the motor-side encoders read the teeth
+  // Measured: 63.0 um against a 60.8 um estimate error (the motor-side encoders read the teeth
   // at one side of the 0.3 mrad play, which no estimate can see); observer off 1275 um with
-  // 136 allocations at the limits.
+  // 136 allocations at the limits; velocity_gain 0.5 gave 64.6 um against 61.0 um.
   ASSERT_TRUE(filtered.result.summary.passed) << filtered.result.summary.verdict;
   EXPECT_LE(filtered.result.summary.max_tracking_error_m,
             1.2 * filtered.result.summary.max_estimate_error_m);

@@ -67,6 +67,39 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
         o.non_negative("max_disturbance", c.gpc.observer.max_disturbance);
     c.gpc.observer.velocity_gain = o.positive("velocity_gain", c.gpc.observer.velocity_gain);
     if (c.gpc.observer.velocity_gain > 1.0) o.fail("velocity_gain", "must be in (0, 1]");
+    c.gpc.observer.acceleration_trend =
+        o.boolean("acceleration_trend", c.gpc.observer.acceleration_trend);
+    if (c.gpc.observer.acceleration_trend) {
+      if (!tracking)
+        o.fail("acceleration_trend", "needs criterion: tracking (the planned velocities)");
+      c.gpc.observer.trend_memory = o.positive("trend_memory", c.gpc.observer.trend_memory);
+      c.gpc.observer.trend_regularisation =
+          o.positive("trend_regularisation", c.gpc.observer.trend_regularisation);
+    } else {
+      for (const char* key : {"trend_memory", "trend_regularisation"}) {
+        if (o.has(key)) o.fail(key, "only used with acceleration_trend: true");
+      }
+    }
+    // The Kalman form (disturbance_observer.hpp): the encoders' velocity noise at the joint
+    // (their datasheet) and how fast the disturbance may change.
+    c.gpc.observer.velocity_noise = o.non_negative("velocity_noise", 0.0);
+    c.gpc.observer.disturbance_noise = o.non_negative("disturbance_noise", 0.0);
+    if (c.gpc.observer.velocity_noise > 0.0 || c.gpc.observer.disturbance_noise > 0.0) {
+      if (!(c.gpc.observer.velocity_noise > 0.0)) {
+        o.fail("velocity_noise", "must be > 0 with disturbance_noise (the Kalman form)");
+      }
+      if (!(c.gpc.observer.disturbance_noise > 0.0)) {
+        o.fail("disturbance_noise", "must be > 0 with velocity_noise (the Kalman form)");
+      }
+      for (const char* key : {"gain", "velocity_gain"}) {
+        if (o.has(key)) o.fail(key, "not used with a declared sensor noise (the Kalman form)");
+      }
+      // The trend reads the estimate's changes as the plant's; the filtered estimate lags them
+      // (measured: 406 um against 28 um without the trend, with_drives without backlash).
+      if (c.gpc.observer.acceleration_trend) {
+        o.fail("acceleration_trend", "not with the Kalman form (velocity_noise)");
+      }
+    }
     o.finish();
   }
   g.finish();

@@ -16,20 +16,65 @@
 //
 // The measured velocity is noisy (the encoders' velocity channel: 1e-3 rad/s at the joint on
 // the with_drives plant, against 2e-6 rad on the angle), and the tracking law and the fit above
-// would feed that noise back at the gain M / Ts. With velocity_gain L < 1 the observer also
-// filters the velocity (a fixed-gain filter of the velocity rows, a steady-state Kalman
-// filter's form):
+// would feed that noise back at the gain M / Ts. Two ways to filter it:
+//
+// velocity_gain L < 1 (a fixed-gain filter of the velocity rows):
 //   x'^(k) = x'_pred(k) + L (x'_meas(k) - x'_pred(k)),
 // x'_pred the velocity rows of the prediction above; the pose is taken as measured. The fit
-// then sees L e_v: d^ follows a velocity disturbance by L a sample. The trade-off, measured on
-// the laboratory robot (default path): with backlash and antibacklash, L = 1 lets the noise
-// carry the drives across the play (442 um, limits hit); L = 0.5 tracks at 65 um against a
-// 61 um estimate error. But L = 0.5 costs the unfiltered runs: a model error 21 um (7.8 um at
-// L = 1), the drives plant without backlash 25 um (21 um). Hence the default 1.
+// then sees L e_v: d^ follows a velocity disturbance by L a sample. Measured on the laboratory
+// robot: L = 0.5 keeps the drives with backlash off the play, but costs the unfiltered runs (a
+// model error 21 um against 7.8 um at L = 1). Hence the default 1.
 //
-// Ports: in X^(k), the model and input of sample k-1; out d^ [N, N, N m] (n), the filtered X^.
+// A declared sensor noise (the Kalman form; kalman() true): a steady-state Kalman filter of the
+// velocity and the disturbance, whose gain comes from the noise the controller's config
+// declares at the drives (the joints): sigma_v [rad/s], the encoders' velocity reading, and
+// sigma_a [rad/s^2], the change of the disturbance's acceleration per sample (process noise).
+// Per DOF the model is a velocity driven by the disturbance's acceleration a = M^-1 d, a random
+// walk:
+//   [v; a](k+1) = [1 Ts; 0 1] [v; a](k) + [0; w],  y = v + n,  var(n) = sigma_v^2,
+//   var(w) = sigma_a^2.
+// The velocity estimate is least squares through R_q1 ((4)); with both covariances mapped by the
+// same (R_q1^T R_q1)^-1 the Riccati solution is P (x) (R_q1^T R_q1)^-1 and the gain is the
+// scalar one K = [K_v; K_a] per DOF, independent of the pose: computed once, in configure(), by
+// iterating the Riccati recursion to its fixed point. In the step, with e(k) as above,
+//   x'^(k) = x'_pred(k) + K_v e_v(k),   delta_a = K_a e_v(k),
+// and d^ += delta, delta = argmin |V (B_F delta - [Ts^2/2 delta_a; Ts delta_a])| (the force of
+// that acceleration, the fit above). gain and velocity_gain are not used then.
+// The pose is taken as measured, as in the forms above: the encoders read the motor, whose angle
+// carries the gear's twist tau / k, a pose that answers the torque within the sample. A filter
+// that also weighs the pose innovation (the 3-state [p; v; a] with the encoders' angle noise,
+// tried) feeds that twist back through a gain of 1 / Ts^2: on the with_drives plant it hit the
+// torque limits in 70 % of the samples, even with exact encoders.
+// Measured on the laboratory robot (default path with a 3 s dwell; ringing_test.cpp): with the
+// gear play and antibacklash, sigma_v = 1e-3 rad/s and sigma_a = 0.05 rad/s^2 (K_v = 0.64) track
+// at 63.0 um against a 60.8 um estimate error, no limit hit; sigma_a = 0.08 gives 74.7 um, 0.1
+// lets the noise carry the drives across the play again (414 um, limits hit). Without the play
+// the same 0.05 costs error (27.6 um against the deadbeat's 21.0 um, estimate errors 10 um).
+//
+// acceleration_trend (the force the model lacks moving with the planned acceleration): a model
+// error in the inertia gives d = d0 - dM a, which the estimate above, the force of the sample
+// that ended, follows a sample late. With the trend, the force predicted for the coming sample
+// is
+//   d_p(k) = d^(k) + Theta (a(k) - a(k-1)),
+// a(k) the planned acceleration over sample k [m/s^2, m/s^2, rad/s^2] (the reference's), and
+// Theta (n x n) the exponentially weighted least-squares fit of the estimate's changes to the
+// planned acceleration's,
+//   Theta = S_da (S_aa + eps I)^-1,  S_aa = beta S_aa + da da^T,  S_da = beta S_da + dd da^T,
+// dd = d^(k+1) - d^(k), da = a(k) - a(k-1), beta = exp(-Ts / trend_memory). At rest (and on
+// any constant planned acceleration) da = 0 and d_p = d^: the trend adds nothing there.
+// Measured (links +20 %, a 0.5 kg payload the controller does not know): 2.58 um against
+// 7.8 um without the trend (matched: 0.62 um); its largest error is in the first samples of the
+// motion, before Theta is learned. It costs where the deadbeat estimate is itself too noisy: with
+// the gear play and antibacklash (no declared noise, a case that hits the limits either way)
+// 1.17 mm against 442 um; the Kalman form is the tuning there. Not with the Kalman form: its
+// filtered d^ lags the plant's changes, and the fit reads the lag as a trend (406 um, with_drives
+// without backlash).
+//
+// Ports: in X^(k), the model and input of sample k-1, a(k) - a(k-1); out d^ and d_p [N, N, N m]
+// (n), the filtered X^.
 // configure() allocates; update() is noexcept and allocates nothing.
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/QR>
 
@@ -45,11 +90,27 @@ struct ObserverSettings {
   /// (0, 1]: L, the share of the measured velocity's deviation from the prediction taken
   /// (1: the measurement as it is).
   double velocity_gain = 1.0;
+  /// The Kalman form (both > 0, or both 0: the forms above): sigma_v, the standard deviation of
+  /// a velocity reading at the joint [rad/s]; sigma_a, of the change per sample of the
+  /// disturbance's acceleration at the joint [rad/s^2].
+  double velocity_noise = 0.0;
+  double disturbance_noise = 0.0;
+  bool kalman() const { return velocity_noise > 0.0; }
+  bool acceleration_trend = false;  ///< d_p = d^ + Theta (a(k) - a(k-1)), above
+  double trend_memory = 1.0;        ///< the fit's time constant [s]
+  /// eps of the fit [m^2/s^4 and rad^2/s^4]: the weight of the prior Theta = 0, against the
+  /// first few samples' pairs.
+  double trend_regularisation = 1e-12;
 };
+
+/// The steady-state Kalman gain [K_v; K_a] of the per-DOF model above (K_v [-], K_a [1/s]);
+/// throws when the Riccati recursion does not settle.
+Eigen::Vector2d steady_state_gain(double Ts, double velocity_noise, double disturbance_noise);
 
 class DisturbanceObserver {
  public:
-  void configure(int dof, const ObserverSettings& settings);
+  /// Ts: the sample period [s] (the Kalman form's model).
+  void configure(int dof, const ObserverSettings& settings, double Ts);
   void reset() noexcept;
 
   /// The model of the sample that ended: A, B, c of (6) and B_F at X^(k-1), the input u(k-1)
@@ -65,18 +126,35 @@ class DisturbanceObserver {
   /// d^ (it has no prediction to compare with); d^ is kept.
   void forget() noexcept { have_model_ = false; }
 
+  /// The force for the prediction of the coming sample, d_p(k) [N, N, N m]; the change of the
+  /// planned acceleration from the sample that ended to the coming one, a(k) - a(k-1) [m/s^2,
+  /// m/s^2, rad/s^2] (zero without acceleration_trend: d_p = d^). Call after update(); the
+  /// next update() compares the plant with the prediction made with d_p.
+  const PoseVector& extrapolate(
+      const Eigen::Ref<const Eigen::VectorXd>& acceleration_change) noexcept;
+
   bool enabled() const { return s_.enabled; }
   /// d^ [N, N, N m]: the generalized force the model lacks, as the plant showed it.
   const PoseVector& disturbance() const { return d_; }
+  /// Theta of acceleration_trend [N s^2/m, N s^2/rad, N m s^2/m, ...] (zero without it).
+  const PoseMatrix& trend() const { return theta_; }
   /// The last innovation e(k) (2n) [m, m, rad, m/s, m/s, rad/s], for diagnostics.
   const StateVector& innovation() const { return innovation_; }
-  /// X^(k) of the last update() with the velocity filtered (velocity_gain) [m, m, rad, m/s,
+  /// X^(k) of the last update(), filtered (velocity_gain, or the Kalman gain) [m, m, rad, m/s,
   /// m/s, rad/s].
   const StateVector& state() const { return state_; }
+  /// K of the Kalman form (zero without it).
+  const Eigen::Vector2d& kalman_gain() const { return K_; }
 
  private:
+  bool kalman_update() noexcept;        ///< the Kalman form of update(), after e(k)
+  bool correct_disturbance() noexcept;  ///< d^ += the fit of B_F delta to weighted_
+  void fit_trend() noexcept;            ///< Theta from the last pair (acceleration_trend)
+
   ObserverSettings s_;
   int n_ = 0;
+  double Ts_ = 0.0;
+  Eigen::Vector2d K_ = Eigen::Vector2d::Zero();
   bool have_model_ = false;
   StateMatrix A_;
   StateInputMatrix B_;
@@ -85,7 +163,11 @@ class DisturbanceObserver {
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof> B_F_, fit_;
   Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof>>
       qr_;
-  PoseVector d_, delta_;
+  PoseVector d_, delta_, delta_a_;
+  PoseVector d_used_, acceleration_change_, change_;  ///< d_p, a(k) - a(k-1), d^(k+1) - d^(k)
+  PoseMatrix theta_, S_aa_, S_da_, regularised_;
+  Eigen::LLT<PoseMatrix> llt_;
+  double beta_ = 0.0;
 };
 
 }  // namespace pgpc

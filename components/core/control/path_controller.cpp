@@ -32,6 +32,10 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
                                double Ts) {
   model_ = &model;
   settings_ = settings;
+  if (settings_.observer.acceleration_trend && settings_.criterion != Criterion::kTracking) {
+    throw std::invalid_argument(
+        "observer.acceleration_trend: needs the planned velocities (criterion: tracking)");
+  }
   if (settings_.criterion == Criterion::kTracking) {
     if (!(settings_.velocity_samples > 0.0)) {
       throw std::invalid_argument("velocity_samples must be > 0");
@@ -52,7 +56,7 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
                          (settings_.law.lambda == 0.0 && settings_.law.smoothing == 0.0);
   resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0,
                     condensed);
-  observer_.configure(n, settings.observer);
+  observer_.configure(n, settings.observer, Ts);
   if (settings_.observer.enabled && settings_.design == Design::kTwoStep) {
     saturation_.configure(model, AllocationSettings{}, Ts);
   }
@@ -65,12 +69,32 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   u_prev_.setZero(nu);
   u_before_.setZero(nu);
   u_all_.setZero(settings.law.horizon * nu);
+  Ts_ = Ts;
+  planned_velocity_.setZero(n);
+  planned_acceleration_.setZero(n);
+  acceleration_change_.setZero(n);
 }
 
 void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
   estimator_.reset(x0);
   observer_.reset();
   u_prev_.setZero();
+  // The robot rests before the start: the plan's velocity and acceleration were zero.
+  planned_velocity_.setZero();
+  planned_acceleration_.setZero();
+  acceleration_change_.setZero();
+}
+
+void PathController::planned_acceleration_change(
+    const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
+  // a(k) = (v_ref(k+1) - v_ref(k)) / Ts, v_ref(k+1) the first planned velocity of wv and
+  // v_ref(k) that of the step before; the observer's trend takes a(k) - a(k-1).
+  if (!settings_.observer.acceleration_trend || settings_.law.velocity_weight == 0.0) return;
+  const int n = model_->dof();
+  const PoseVector acceleration = (wv.head(n) - planned_velocity_) / Ts_;  // a(k)
+  acceleration_change_ = acceleration - planned_acceleration_;
+  planned_acceleration_ = acceleration;
+  planned_velocity_ = wv.head(n);
 }
 
 ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q1,
@@ -88,6 +112,7 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
     observer_.forget();
     return out.status = ControllerStatus::kBadInput;
   }
+  planned_acceleration_change(wv);
   if (estimator_.update(q1, dq1) != EstimateStatus::kOk) {
     observer_.forget();
     return out.status = ControllerStatus::kEstimateFailed;
@@ -110,7 +135,7 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   predicted_ = discrete_;
   if (observer_.enabled()) {
     disturbance_input_matrix();
-    out.disturbance = observer_.disturbance();
+    out.disturbance = observer_.extrapolate(acceleration_change_);
     predicted_.d.noalias() += B_F_ * out.disturbance;
   }
   predict(predicted_, X_, settings_.law.horizon, n, prediction_);

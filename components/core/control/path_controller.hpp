@@ -5,6 +5,8 @@
 //   measurement (q1, q1') -> StateEstimator -> X^ = [x^, x^']
 //   X^, u(k-1) -> Linearizer -> (6) -> predict -> (7, 8) -> PredictiveLaw -> (11) or (13-16)
 //   X^ -> DisturbanceObserver -> d^ -> f of (7) shifted by B_F d^ at every stage
+//   (observer.acceleration_trend: by B_F d_p, d_p = d^ + Theta (a(k) - a(k-1)), a(k) the
+//   planned acceleration over the coming sample, (v_ref(k+1) - v_ref(k)) / Ts from w')
 //
 // Anti-windup (two-step design, observer on): the observer remembers the generalized force the
 // drives can produce, alpha u(k), alpha the largest fraction of u(k) within the torque limits
@@ -108,6 +110,8 @@ class PathController {
 
  private:
   void disturbance_input_matrix() noexcept;  ///< B_F_ at the last linearisation
+  /// a(k) - a(k-1) of the plan into acceleration_change_ (observer.acceleration_trend).
+  void planned_acceleration_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
 
   const RobotModel* model_ = nullptr;
   ControllerSettings settings_;
@@ -128,6 +132,10 @@ class PathController {
   InputVector u_prev_;
   InputVector u_before_;
   Eigen::VectorXd u_all_;
+  double Ts_ = 0.0;
+  PoseVector planned_velocity_;      ///< v_ref(k) [m/s, m/s, rad/s]
+  PoseVector planned_acceleration_;  ///< a(k-1) [m/s^2, m/s^2, rad/s^2]
+  PoseVector acceleration_change_;   ///< a(k) - a(k-1)
 };
 
 }  // namespace pgpc

@@ -137,6 +137,25 @@ case("controller_velocity_samples_under_paper",
 case("controller_observer_gain_above_one",
      *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {gain: 2.0}")),
      "controller.yaml", "gain", "")
+case("controller_observer_velocity_noise_negative",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {"
+                "velocity_noise: -1.0e-3, disturbance_noise: 1.0}")),
+     "controller.yaml", "velocity_noise", "")
+case("controller_observer_noise_without_disturbance_noise",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {"
+                "velocity_noise: 1.0e-3}")),
+     "controller.yaml", "disturbance_noise", "")
+case("controller_observer_velocity_gain_with_noise",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {"
+                "velocity_noise: 1.0e-3, disturbance_noise: 1.0, velocity_gain: 0.5}")),
+     "controller.yaml", "velocity_gain", "")
+case("controller_observer_trend_with_kalman_form",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {acceleration_trend: true, "
+                "velocity_noise: 1.0e-3, disturbance_noise: 0.05}")),
+     "controller.yaml", "acceleration_trend", "")
+case("controller_observer_trend_memory_without_trend",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {trend_memory: 2.0}")),
+     "controller.yaml", "trend_memory", "")
 
 # --- the trajectory file ----------------------------------------------------------------------
 T = lambda text: ({"trajectory.yaml": text}, deploy_text(trajectory="trajectory.yaml"))
