@@ -75,7 +75,7 @@ struct ControllerOutput {
   InputVector u;           ///< u(k): FM [N, N, N m] (two-step) or drive torques [N m] (direct)
   PoseVector pose;         ///< x^ [m, m, rad]
   PoseVector velocity;     ///< x^' [m/s, m/s, rad/s]
-  PoseVector disturbance;  ///< d^ [N, N, N m] (zero without the observer)
+  PoseVector disturbance;  ///< d_p [N, N, N m]: d^ and its trend (zero without the observer)
   double sqrt_J = 0.0;     ///< |c_z| of (16), or sqrt of (9) for the classical law
   ControllerStatus status = ControllerStatus::kOk;
 };
