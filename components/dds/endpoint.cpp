@@ -151,19 +151,24 @@ bool WriterEndpoint::write(const void* sample) noexcept {
 
 void* WriterEndpoint::loan() noexcept {
   if (!impl_->plain) return nullptr;
+  const FastDdsCall call;
   void* sample = nullptr;
   if (impl_->writer->loan_sample(sample) != ReturnCode_t::RETCODE_OK) return nullptr;
   return sample;
 }
 
 bool WriterEndpoint::write_loan(void* sample) noexcept {
+  const FastDdsCall call;
   if (impl_->writer->write(sample)) return true;
   // A failed write leaves the sample lent to us (DataWriter::loan_sample).
   impl_->writer->discard_loan(sample);
   return false;
 }
 
-void WriterEndpoint::discard_loan(void* sample) noexcept { impl_->writer->discard_loan(sample); }
+void WriterEndpoint::discard_loan(void* sample) noexcept {
+  const FastDdsCall call;
+  impl_->writer->discard_loan(sample);
+}
 
 bool WriterEndpoint::loans() const noexcept { return impl_->plain; }
 
@@ -270,6 +275,7 @@ TakeResult ReaderEndpoint::take(void* sample) noexcept {
 }
 
 TakeResult ReaderEndpoint::take_loan(const void*& sample) noexcept {
+  const FastDdsCall call;
   return_loan();
   for (;;) {
     const ReturnCode_t rc = impl_->reader->take(impl_->loaned, impl_->loaned_info, 1);
@@ -287,6 +293,7 @@ TakeResult ReaderEndpoint::take_loan(const void*& sample) noexcept {
 
 void ReaderEndpoint::return_loan() noexcept {
   if (!impl_->has_loan) return;
+  const FastDdsCall call;
   impl_->reader->return_loan(impl_->loaned, impl_->loaned_info);
   impl_->has_loan = false;
 }

@@ -28,6 +28,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -36,7 +38,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -62,7 +64,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -79,6 +81,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -87,7 +91,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -113,7 +117,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -130,6 +134,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -138,7 +144,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -166,7 +172,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
       </qos>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
@@ -183,6 +189,8 @@
           <max_instances>1</max_instances>
           <max_samples_per_instance>16</max_samples_per_instance>
           <allocated_samples>16</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
@@ -191,7 +199,7 @@
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
         </reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
