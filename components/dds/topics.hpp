@@ -10,8 +10,11 @@
 //   pgpc/status             ComponentStatus    every process -> launcher, recorder
 //
 // TopicTraits<T>::profile(timing) names the writer's and the reader's profile of a topic in
-// that timing mode: lockstep has KEEP_ALL profiles of its own for the loop's topics (why:
-// deploy/qos/QOS.md), realtime and the status topic use kWriterProfile / kReaderProfile.
+// that timing mode (why each: deploy/qos/QOS.md): lockstep has KEEP_ALL reliable writers for the
+// loop's topics; realtime has BEST_EFFORT profiles of its own for drive_state,
+// generalized_force and drive_command (measured faster, with fewer deadline misses), and uses
+// kWriterProfile / kReaderProfile (RELIABLE, KEEP_LAST) for the reference. The status topic uses
+// those in both. kWriterProfile / kReaderProfile are also an endpoint's default (Writer, Reader).
 //
 // TopicTraits<T>::within_bounds() is the IDL bound check that Writer::write() and
 // Reader::take() apply: every count of a sample-bound type at most its array's length. The
@@ -42,8 +45,14 @@ struct TopicProfiles {
   const char* reader;
 };
 
-/// The recorder's one reader profile, for every topic it records and in either timing mode.
+/// The recorder's reader profile for every topic it records: RELIABLE in lockstep (it gets every
+/// sample: lockstep's writers wait for it), BEST_EFFORT in realtime (it matches the loop's
+/// best-effort writers; what it misses is a row marked missing).
 inline constexpr const char* kRecorderReaderProfile = "pgpc_recorder_reader";
+inline constexpr const char* kRecorderRealtimeReaderProfile = "pgpc_recorder_realtime_reader";
+constexpr const char* recorder_reader_profile(TimingMode mode) noexcept {
+  return mode == TimingMode::kLockstep ? kRecorderReaderProfile : kRecorderRealtimeReaderProfile;
+}
 
 template <typename T>
 struct TopicTraits;  // defined for the five topic types only
@@ -75,7 +84,8 @@ struct TopicTraits<DriveState> {
   static constexpr TopicProfiles profile(TimingMode mode) noexcept {
     return mode == TimingMode::kLockstep
                ? TopicProfiles{"pgpc_drive_state_lockstep_writer", kReaderProfile}
-               : TopicProfiles{kWriterProfile, kReaderProfile};
+               : TopicProfiles{"pgpc_drive_state_realtime_writer",
+                               "pgpc_drive_state_realtime_reader"};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
   static constexpr bool kPlain = true;
@@ -93,7 +103,8 @@ struct TopicTraits<GeneralizedForce> {
   static constexpr TopicProfiles profile(TimingMode mode) noexcept {
     return mode == TimingMode::kLockstep
                ? TopicProfiles{"pgpc_generalized_force_lockstep_writer", kReaderProfile}
-               : TopicProfiles{kWriterProfile, kReaderProfile};
+               : TopicProfiles{"pgpc_generalized_force_realtime_writer",
+                               "pgpc_generalized_force_realtime_reader"};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
   static constexpr bool kPlain = true;
@@ -111,7 +122,8 @@ struct TopicTraits<DriveCommand> {
   static constexpr TopicProfiles profile(TimingMode mode) noexcept {
     return mode == TimingMode::kLockstep
                ? TopicProfiles{"pgpc_drive_command_lockstep_writer", kReaderProfile}
-               : TopicProfiles{kWriterProfile, kReaderProfile};
+               : TopicProfiles{"pgpc_drive_command_realtime_writer",
+                               "pgpc_drive_command_realtime_reader"};
   }
   static const detail::TopicDescriptor& descriptor() noexcept;
   static constexpr bool kPlain = true;

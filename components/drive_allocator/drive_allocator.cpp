@@ -62,7 +62,8 @@ int run_allocator(node::Node& node) {
 
   node.start_dds();
   const bool lockstep = node.lockstep();
-  dds::Reader<GeneralizedForce> forces(node.participant());
+  dds::Reader<GeneralizedForce> forces(
+      node.participant(), dds::TopicTraits<GeneralizedForce>::profile(node.deploy().timing).reader);
   dds::Writer<DriveCommand> commands(
       node.participant(), dds::TopicTraits<DriveCommand>::profile(node.deploy().timing).writer);
   GeneralizedForce force = dds::make_sample<GeneralizedForce>();

@@ -67,7 +67,8 @@ int run_controller(node::Node& node) {
 
   node.start_dds();
   const bool lockstep = node.lockstep();
-  dds::Reader<DriveState> states(node.participant());
+  dds::Reader<DriveState> states(
+      node.participant(), dds::TopicTraits<DriveState>::profile(node.deploy().timing).reader);
   dds::Reader<ReferenceWindow> windows(
       node.participant(), dds::TopicTraits<ReferenceWindow>::profile(node.deploy().timing).reader);
   dds::Writer<GeneralizedForce> forces(

@@ -130,7 +130,8 @@ int run_bridge(node::Node& node) {
   node.start_dds();
   dds::Writer<DriveState> states(
       node.participant(), dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
-  dds::Reader<DriveCommand> commands(node.participant());
+  dds::Reader<DriveCommand> commands(
+      node.participant(), dds::TopicTraits<DriveCommand>::profile(node.deploy().timing).reader);
   node.wait_for_peers(states, 3);
   node.wait_for_peers(commands, 1);
   node.ready();

@@ -100,7 +100,8 @@ int run_plant(node::Node& node) {
   node.start_dds();
   dds::Writer<DriveState> states(
       node.participant(), dds::TopicTraits<DriveState>::profile(node.deploy().timing).writer);
-  dds::Reader<DriveCommand> commands(node.participant());
+  dds::Reader<DriveCommand> commands(
+      node.participant(), dds::TopicTraits<DriveCommand>::profile(node.deploy().timing).reader);
   node.wait_for_peers(states, 3);    // the planner, the controller and the recorder
   node.wait_for_peers(commands, 1);  // the allocator
   node.ready();

@@ -153,7 +153,7 @@ int run_recorder(node::Node& node) {
         static_cast<ull>(s.deadline_misses), s.fault.empty() ? "" : " ", s.fault.c_str());
   });
   node.start_dds();
-  const char* profile = dds::kRecorderReaderProfile;
+  const char* profile = dds::recorder_reader_profile(node.deploy().timing);
   dds::Reader<ReferenceWindow> references(node.participant(), profile);
   dds::Reader<DriveState> states(node.participant(), profile);
   dds::Reader<GeneralizedForce> forces(node.participant(), profile);

@@ -45,7 +45,8 @@ int run_planner(node::Node& node) {
   const auto K = static_cast<std::uint64_t>(trajectory.sample_count());
 
   node.start_dds();
-  dds::Reader<DriveState> states(node.participant());
+  dds::Reader<DriveState> states(
+      node.participant(), dds::TopicTraits<DriveState>::profile(node.deploy().timing).reader);
   dds::Writer<ReferenceWindow> windows(
       node.participant(), dds::TopicTraits<ReferenceWindow>::profile(node.deploy().timing).writer);
   DriveState state = dds::make_sample<DriveState>();

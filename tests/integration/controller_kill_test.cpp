@@ -57,7 +57,8 @@ class LoopObserver {
           return o;
         }()),
         statuses_(participant_, dds::TopicTraits<ComponentStatus>::kReaderProfile, "*"),
-        commands_(participant_) {
+        commands_(participant_,
+                  dds::TopicTraits<DriveCommand>::profile(TimingMode::kRealtime).reader) {
     status_thread_ = std::thread([this] { watch_statuses(); });
     command_thread_ = std::thread([this] { watch_commands(); });
   }
