@@ -12,7 +12,9 @@
 //
 // On DriveState k it makes sure windows k and k+1 (up to K - 1) are published, so from the second
 // sample on the controller finds its window waiting. The horizon N is the controller's (its config
-// file, processes.gpc_controller.config).
+// file, processes.gpc_controller.config). In lockstep it takes and writes in Fast DDS's receive
+// thread (node::LockstepRelay), as the controller and the allocator do; in realtime on its own
+// thread, woken by the WaitSet.
 //
 //   trajectory_planner --deploy FILE [--config FILE] [--domain N] [--out DIR]
 
@@ -62,7 +64,8 @@ int run_planner(node::Node& node) {
   node.wait_for_peers(windows, 2);  // the controller and the recorder
   node.ready();
 
-  const auto publish_window = [&](std::uint64_t j) {
+  // Window j into `window`.
+  const auto fill_window = [&](std::uint64_t j) {
     const int ji = static_cast<int>(j);
     window.sample(j);
     trajectory.preview_window(ji, N, w);
@@ -72,33 +75,63 @@ int run_planner(node::Node& node) {
     node::assign(dds::acceleration(window), trajectory.acceleration(ji));
     window.last(j + 1 >= K);
     window.stamp_ns(dds::monotonic_ns());
-    node.publish(windows, window);
   };
 
   std::uint64_t next_state = 0;   // states below this are stale
   std::uint64_t next_window = 0;  // the first window not yet published
-  while (!dds::stop_requested()) {
+  std::uint64_t window_end = 0;   // windows next_window .. window_end - 1 are due
+  // DriveState k (in `state`): windows up to k + 1 become due; false: dropped.
+  const auto accept_state = [&]() -> bool {
+    const std::uint64_t k = state.sample();
+    if (k < next_state || k > K || !valid_sequence(dds::q1(state), m) ||
+        !valid_sequence(dds::dq1(state), m)) {
+      node.drop("DriveState %llu: stale, beyond the trajectory, or q1/dq1 not %d finite values",
+                static_cast<ull>(k), m);
+      return false;
+    }
+    node.running();
+    if (next_window < k) next_window = k;  // realtime: a skipped sample needs no window
+    // Windows up to K - 1 only: the last sample's window has last = true, none comes after.
+    window_end = std::max(window_end, std::min(k + 1, K - 1) + 1);
+    node.status().count_sample(k);
+    next_state = k + 1;
+    return true;
+  };
+
+  if (node.lockstep()) {
+    // In Fast DDS's receive thread (node::LockstepRelay), as the controller and the allocator:
+    // one try at write(); a full KEEP_ALL history hands `window` to this thread, which retries.
+    node::LockstepRelay relay([&] {
+      for (;;) {
+        while (next_window < window_end) {
+          fill_window(next_window);
+          if (!windows.write(window)) return false;  // to serve()
+          ++next_window;
+        }
+        if (states.take(state) != TakeResult::kSample) return true;
+        accept_state();
+      }
+    });
+    relay.attach(states);
+    relay.serve(
+        [&] {
+          node.publish(windows, window);
+          ++next_window;
+        },
+        [&] { node.check_peer(states.matched(), states.topic_name()); });
+  }
+  while (!node.lockstep() && !dds::stop_requested()) {
     const WaitResult waited = states.wait(node::kPoll);
     if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
     if (waited != WaitResult::kReady) continue;
     const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
     while (states.take(state) == TakeResult::kSample) {
-      const std::uint64_t k = state.sample();
-      if (k < next_state || k > K || !valid_sequence(dds::q1(state), m) ||
-          !valid_sequence(dds::dq1(state), m)) {
-        node.drop(
-            "DriveState %llu: stale, beyond the trajectory, or q1/dq1 not %d finite "
-            "values",
-            static_cast<ull>(k), m);
-        continue;
+      if (!accept_state()) continue;
+      while (next_window < window_end && !dds::stop_requested()) {
+        fill_window(next_window);
+        node.publish(windows, window);
+        ++next_window;
       }
-      node.running();
-      if (next_window < k) next_window = k;  // realtime: a skipped sample needs no window
-      // Windows up to K - 1 only: the last sample's window has last = true, none comes after.
-      const std::uint64_t upto = std::min(k + 1, K - 1);
-      while (next_window <= upto && !dds::stop_requested()) publish_window(next_window++);
-      node.status().count_sample(k);
-      next_state = k + 1;
     }
   }
   node.flush(windows);
