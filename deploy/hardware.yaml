@@ -13,7 +13,7 @@ Ts: 0.01                 # sample period [s]
 timing: realtime         # the hardware is realtime (see difference 2 above)
 command_timeout: 0.05    # no command for this long -> quick stop on every drive, fault [s]
 # Realtime hygiene of the loop processes: SCHED_FIFO priority (root or CAP_SYS_NICE), memory
-# locked as it is touched, and the loop threads' CPUs (absent: not pinned; processes.<name>.cpus
+# locked as it is touched, and the loop processes' CPUs (absent: not pinned; processes.<name>.cpus
 # overrides the list for one process). On a dedicated controller PC, isolate a CPU and name it.
 realtime: {priority: 40, lock_memory: true}
 robot: ../config/robots/planar_4rrr.yaml   # the laboratory-scale robot

@@ -168,6 +168,19 @@ int run(const Component& component, int argc, char** argv, const std::function<i
     } else {
       dds::log_warn("realtime: memory not locked: %s", why.c_str());
     }
+    // The CPU list, for every thread: the loop runs in Fast DDS's receive threads (SampleRelay)
+    // or, in the plant, on this one; threads made from here on inherit it.
+    const std::vector<int>& cpus = deploy.realtime.loop_cpus(component.name);
+    if (!cpus.empty()) {
+      try {
+        pin_this_thread(cpus);
+      } catch (const std::exception& e) {
+        dds::log_error("%s: realtime cpus: %s", deploy.source.c_str(), e.what());
+        return kExitConfig;
+      }
+      dds::log_info("realtime: on CPUs %s", cpu_list_json(cpus).c_str());
+    }
+    realtime_applied.loop_cpus = this_thread_cpus();
   }
   auto node = std::make_unique<Node>(component, std::move(cli), std::move(deploy));
   node->realtime_applied_ = realtime_applied;
@@ -335,19 +348,6 @@ void Node::wait_for_peers_impl(const char* topic, std::size_t count,
 }
 
 void Node::ready() {
-  // The loop runs on this thread from here; Fast DDS's threads, made before, are not pinned.
-  if (component_.realtime_priority && deploy_.timing == TimingMode::kRealtime) {
-    const std::vector<int>& cpus = deploy_.realtime.loop_cpus(component_.name);
-    if (!cpus.empty()) {
-      try {
-        pin_this_thread(cpus);
-      } catch (const std::exception& e) {
-        throw ConfigError(deploy_.source + ": realtime cpus: " + e.what());
-      }
-      dds::log_info("realtime: loop thread on CPUs %s", cpu_list_json(cpus).c_str());
-    }
-    realtime_applied_.loop_cpus = this_thread_cpus();
-  }
   status().set_state(STATE_READY);
   configured_ = true;
   notify_own();
@@ -613,9 +613,9 @@ void Node::write_stats(int exit_code) const {
   out.write(path);
 }
 
-// --- LockstepRelay ------------------------------------------------------------------------
+// --- SampleRelay ------------------------------------------------------------------------
 
-LockstepRelay::~LockstepRelay() {
+SampleRelay::~SampleRelay() {
   for (const auto& detach : detach_) detach();
 }
 
@@ -623,7 +623,7 @@ LockstepRelay::~LockstepRelay() {
 // reader: a callback that waited for mutex_ could deadlock with one that holds it (a reader's
 // lock against mutex_, seen with UDP's several receive threads). So a callback only tries the
 // lock; the thread that holds it runs `work` again for the callbacks it turned away (dirty_).
-void LockstepRelay::on_data() noexcept {
+void SampleRelay::on_data() noexcept {
   dirty_.store(true);
   while (dirty_.load() && mutex_.try_lock()) {
     drain();
@@ -631,7 +631,7 @@ void LockstepRelay::on_data() noexcept {
   }
 }
 
-void LockstepRelay::drain() noexcept {
+void SampleRelay::drain() noexcept {
   while (dirty_.exchange(false)) {
     if (handed_ || finished_ || failure_) continue;  // serve() runs `work` after publishing
     try {
@@ -648,12 +648,12 @@ void LockstepRelay::drain() noexcept {
   }
 }
 
-void LockstepRelay::finish() noexcept {
+void SampleRelay::finish() noexcept {
   finished_ = true;
   wake_.notify_one();
 }
 
-void LockstepRelay::serve(const std::function<void()>& publish, const std::function<void()>& idle) {
+void SampleRelay::serve(const std::function<void()>& publish, const std::function<void()>& idle) {
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
     drain();

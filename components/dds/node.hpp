@@ -101,8 +101,8 @@ struct Component {
   /// In realtime mode, apply the deploy file's `realtime` hygiene (config/deploy_config.hpp,
   /// run/realtime.hpp): SCHED_FIFO (every thread, Fast DDS's included, inherits it) and memory
   /// locked as it is touched, when the process may (root, CAP_SYS_NICE, an unlimited
-  /// RLIMIT_MEMLOCK), and the loop thread pinned from ready() on. The loop processes do, the
-  /// recorder does not.
+  /// RLIMIT_MEMLOCK), and every thread pinned to the CPU list (the loop runs in Fast DDS's
+  /// receive threads, node::SampleRelay). The loop processes do, the recorder does not.
   bool realtime_priority = true;
 };
 
@@ -110,7 +110,7 @@ struct Component {
 struct RealtimeApplied {
   int fifo_priority = 0;  ///< 0: normal scheduling
   bool memory_locked = false;
-  std::vector<int> loop_cpus;  ///< the loop thread's CPUs after ready()
+  std::vector<int> loop_cpus;  ///< the CPUs of the process's threads
 };
 
 struct CommandLine {
@@ -308,11 +308,13 @@ class Node {
   RealtimeApplied realtime_applied_;
 };
 
-/// The lockstep hot path of a clock client in Fast DDS's receive thread: a sample is taken,
-/// handled and answered where it arrived (dds::Reader::set_on_data), not handed to the
-/// component's thread through a WaitSet, which costs a thread wake-up (a context switch) per hop.
+/// The hot path of a clock client in Fast DDS's receive thread, in both timing modes (and the
+/// plant's in lockstep): a sample is taken, handled and answered where it arrived
+/// (dds::Reader::set_on_data), not handed to the component's thread through a WaitSet, which
+/// costs a thread wake-up (a context switch) per hop. The receive threads inherit the process's
+/// SCHED_FIFO priority and CPU list (the deploy file's `realtime`).
 ///
-///   LockstepRelay relay([&] {                     // take, compute, one try at write()
+///   SampleRelay relay([&] {                     // take, compute, one try at write()
 ///     while (forces.take(force) == kSample) { ...; if (!commands.write(command)) return false; }
 ///     return true;
 ///   });
@@ -324,14 +326,15 @@ class Node {
 /// (a KEEP_ALL history full: the recorder lags), `work` returns false and the sample goes to
 /// serve(), which publishes it from the component's thread (node.publish retries) and then runs
 /// `work` again. Meanwhile callbacks do nothing (lockstep: no further input comes before the
-/// answer). `work` runs one call at a time, in a callback's thread or serve()'s.
-class LockstepRelay {
+/// answer; realtime writers are best-effort and never wait). `work` runs one call at a time, in
+/// a callback's thread or serve()'s.
+class SampleRelay {
  public:
-  explicit LockstepRelay(std::function<bool()> work) : work_(std::move(work)) {}
+  explicit SampleRelay(std::function<bool()> work) : work_(std::move(work)) {}
   /// Detaches every attached reader: no callback runs once this returns.
-  ~LockstepRelay();
-  LockstepRelay(const LockstepRelay&) = delete;
-  LockstepRelay& operator=(const LockstepRelay&) = delete;
+  ~SampleRelay();
+  SampleRelay(const SampleRelay&) = delete;
+  SampleRelay& operator=(const SampleRelay&) = delete;
 
   /// Runs `work` from `reader`'s callback (and once at once for samples already waiting). The
   /// reader must outlive the relay (declare it first).

@@ -24,7 +24,6 @@
 #include "dds/node.hpp"
 #include "dds/node_message.hpp"
 #include "robot/robot_config.hpp"
-#include "run/loop_pass.hpp"
 
 namespace pgpc {
 namespace {
@@ -34,7 +33,6 @@ static_assert(
     "the skipped allocation status is the wire's kAllocationSkipped (idl/drive_command.idl)");
 
 using dds::TakeResult;
-using dds::WaitResult;
 using node::as_vector;
 using node::valid_sequence;
 using ull = unsigned long long;
@@ -122,36 +120,24 @@ int run_allocator(node::Node& node) {
     next = command.sample() + 1;
   };
 
-  if (lockstep) {
-    // In Fast DDS's receive thread (node::LockstepRelay): one try at write(); a full KEEP_ALL
-    // history (the recorder lagging) hands the command to this thread, which retries.
-    node::LockstepRelay relay([&] {
-      while (forces.take(force) == TakeResult::kSample) {
-        if (!allocate()) continue;
-        if (!commands.write(command)) return false;  // to serve()
-        published();
-      }
-      return true;
-    });
-    relay.attach(forces);
-    relay.serve(
-        [&] {
-          node.publish(commands, command);
-          published();
-        },
-        [&] { node.check_peer(forces.matched(), forces.topic_name()); });
-  }
-  while (!lockstep && !dds::stop_requested()) {
-    const WaitResult waited = forces.wait(node::kPoll);
-    if (waited == WaitResult::kTimeout) node.check_peer(forces.matched(), forces.topic_name());
-    if (waited != WaitResult::kReady) continue;
-    const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
+  // In Fast DDS's receive thread (node::SampleRelay), in both timing modes (one wake-up per
+  // hop): one try at write(); a full KEEP_ALL history (lockstep, the recorder lagging) hands the
+  // command to this thread, which retries.
+  node::SampleRelay relay([&] {
     while (forces.take(force) == TakeResult::kSample) {
       if (!allocate()) continue;
-      node.publish(commands, command);
+      if (!commands.write(command)) return false;  // to serve()
       published();
     }
-  }
+    return true;
+  });
+  relay.attach(forces);
+  relay.serve(
+      [&] {
+        node.publish(commands, command);
+        published();
+      },
+      [&] { node.check_peer(forces.matched(), forces.topic_name()); });
   node.flush(commands);
   return node::kExitOk;
 }

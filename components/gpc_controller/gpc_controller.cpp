@@ -34,13 +34,11 @@
 #include "dds/node_message.hpp"
 #include "reference_ring.hpp"
 #include "robot/robot_config.hpp"
-#include "run/loop_pass.hpp"
 
 namespace pgpc {
 namespace {
 
 using dds::TakeResult;
-using dds::WaitResult;
 using node::as_vector;
 using node::valid_sequence;
 using ull = unsigned long long;
@@ -94,30 +92,16 @@ int run_controller(node::Node& node) {
       }
     }
   };
-  // Realtime: window k, waiting for it up to one sample period.
-  const auto window_for = [&](std::uint64_t k) -> const ReferenceRing::Window* {
-    const auto deadline = std::chrono::steady_clock::now() + node.sample_period();
-    take_windows();
-    for (;;) {
-      if (const ReferenceRing::Window* w = references.find(k)) return w;
-      const auto left = deadline - std::chrono::steady_clock::now();
-      if (left <= std::chrono::nanoseconds(0) || windows.wait(left) == WaitResult::kStopped) {
-        return nullptr;
-      }
-      take_windows();
-    }
-  };
-
-  // DriveState k (in `state`) usable for the next sample? Else dropped.
-  const auto check_state = [&]() -> bool {
-    const std::uint64_t k = state.sample();
+  // DriveState k usable for the next sample? Else dropped.
+  const auto check_state = [&](const DriveState& candidate) -> bool {
+    const std::uint64_t k = candidate.sample();
     if (k < next || (lockstep && k != next)) {
       node.drop("DriveState %llu: expected sample %llu", static_cast<ull>(k),
                 static_cast<ull>(next));
       return false;
     }
-    if (!state.valid() || !valid_sequence(dds::q1(state), m) ||
-        !valid_sequence(dds::dq1(state), m)) {
+    if (!candidate.valid() || !valid_sequence(dds::q1(candidate), m) ||
+        !valid_sequence(dds::dq1(candidate), m)) {
       node.drop("DriveState %llu: invalid, or q1/dq1 not %d finite values", static_cast<ull>(k), m);
       return false;
     }
@@ -150,62 +134,52 @@ int run_controller(node::Node& node) {
     next = force.sample() + 1;
   };
 
-  if (lockstep) {
-    // In Fast DDS's receive thread (node::LockstepRelay), from either reader's callback: a
-    // state whose window has not come yet is held until the window's callback.
-    bool held = false;  // `state` waits for its window
-    std::chrono::steady_clock::time_point held_since{};
-    node::LockstepRelay relay([&] {
-      take_windows();
-      for (;;) {
-        if (!held) {
-          if (states.take(state) != TakeResult::kSample) return true;
-          if (!check_state()) continue;
+  // In Fast DDS's receive thread (node::SampleRelay), from either reader's callback, in both
+  // timing modes (one wake-up per hop): a state whose window has not come yet is held until the
+  // window's callback. In realtime a newer state replaces a held one, which is dropped and
+  // counted; in lockstep no newer state comes before the answer.
+  bool held = false;  // `state` waits for its window
+  std::chrono::steady_clock::time_point held_since{};
+  DriveState incoming = dds::make_sample<DriveState>();
+  node::SampleRelay relay([&] {
+    take_windows();
+    for (;;) {
+      if (!held || !lockstep) {
+        if (states.take(incoming) == TakeResult::kSample) {
+          if (!check_state(incoming)) continue;
+          if (held) {
+            node.drop("DriveState %llu: no ReferenceWindow before DriveState %llu came",
+                      static_cast<ull>(state.sample()), static_cast<ull>(incoming.sample()));
+          }
+          state = incoming;
           held = true;
           held_since = std::chrono::steady_clock::now();
+          continue;
         }
-        const ReferenceRing::Window* w = references.find(state.sample());
-        if (w == nullptr) return true;
-        held = false;
-        control(*w);
-        if (!forces.write(force)) return false;  // to serve()
-        published();
+        if (!held) return true;
       }
-    });
-    relay.attach(windows);
-    relay.attach(states);
-    relay.serve(
-        [&] {
-          node.publish(forces, force);
-          published();
-        },
-        [&] {
-          node.check_peer(states.matched(), states.topic_name());
-          if (held && std::chrono::steady_clock::now() - held_since > node::kLockstepTimeout) {
-            throw node::Fault("no ReferenceWindow for sample " + std::to_string(state.sample()));
-          }
-        });
-  }
-  while (!lockstep && !dds::stop_requested()) {
-    const WaitResult waited = states.wait(node::kPoll);
-    if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
-    if (waited != WaitResult::kReady) continue;
-    const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
-    while (states.take(state) == TakeResult::kSample) {
-      if (!check_state()) continue;
-      const std::uint64_t k = state.sample();
-      const ReferenceRing::Window* w = window_for(k);
-      if (w == nullptr) {
-        if (dds::stop_requested()) break;
-        node.drop("DriveState %llu: no ReferenceWindow within one sample", static_cast<ull>(k));
-        next = k + 1;
-        continue;
-      }
+      const ReferenceRing::Window* w = references.find(state.sample());
+      if (w == nullptr) return true;
+      held = false;
       control(*w);
-      node.publish(forces, force);
+      if (!forces.write(force)) return false;  // to serve()
       published();
     }
-  }
+  });
+  relay.attach(windows);
+  relay.attach(states);
+  relay.serve(
+      [&] {
+        node.publish(forces, force);
+        published();
+      },
+      [&] {
+        node.check_peer(states.matched(), states.topic_name());
+        if (lockstep && held &&
+            std::chrono::steady_clock::now() - held_since > node::kLockstepTimeout) {
+          throw node::Fault("no ReferenceWindow for sample " + std::to_string(state.sample()));
+        }
+      });
   node.flush(forces);
   return supervision.faulted() ? node::kExitFault : node::kExitOk;
 }

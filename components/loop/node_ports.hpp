@@ -24,7 +24,7 @@ class NodePorts final : public LoopPorts {
   /// FAULT on pgpc/status; the first one is kept for the last log line.
   void fault(const char* reason) override;
 
-  /// Lockstep in Fast DDS's receive thread (node::LockstepRelay): publish_state() tries write()
+  /// Lockstep in Fast DDS's receive thread (node::SampleRelay): publish_state() tries write()
   /// once, and a state it refused (a KEEP_ALL history full) waits for publish_unsent(), from
   /// the component's thread (node::Node::publish retries there).
   void set_try_once(bool on) noexcept { try_once_ = on; }

@@ -116,7 +116,7 @@ class SampleClockLoop {
   const LoopConfig& config() const noexcept { return config_; }
 
   /// Lockstep driven by the arrival of commands instead of run()'s waits (the plant handles a
-  /// command in Fast DDS's receive thread, node::LockstepRelay): begin_lockstep() measures and
+  /// command in Fast DDS's receive thread, node::SampleRelay): begin_lockstep() measures and
   /// publishes state 0; advance_lockstep(), whenever commands came, takes them and, with the one
   /// for k, steps and publishes state k + 1. Both return the outcome once the run is over
   /// (kCompleted, kBackendStopped), else nothing; end_lockstep() then sets stats().wall_s.

@@ -40,7 +40,7 @@ namespace {
 
 constexpr const char* kName = "plant_simulator";
 
-/// Lockstep with each command handled in Fast DDS's receive thread (node::LockstepRelay): the
+/// Lockstep with each command handled in Fast DDS's receive thread (node::SampleRelay): the
 /// command is taken, the plant steps and state k + 1 goes out where the command arrived, without
 /// waking this thread. The same steps as SampleClockLoop::run's lockstep, without its waits.
 loop::LoopOutcome run_lockstep_in_callback(loop::SampleClockLoop& loop, loop::Clock& clock,
@@ -51,7 +51,7 @@ loop::LoopOutcome run_lockstep_in_callback(loop::SampleClockLoop& loop, loop::Cl
   ports.publish_unsent();
   if (outcome) return *outcome;
   {
-    node::LockstepRelay relay([&] {
+    node::SampleRelay relay([&] {
       for (;;) {
         const std::uint64_t k = loop.stats().last_sample;
         outcome = loop.advance_lockstep(clock, drives, ports);

@@ -4,9 +4,9 @@
 // to zero allocations after warm-up, apart from what Fast DDS allocates inside its calls
 // (dds/fastdds_call.hpp). The shipped executables only move two thread_local counters.
 //
-// Where the passes are: node::LockstepRelay around each run of the handler (controller,
-// allocator and plant in lockstep), the realtime loops of the controller and the allocator and
-// the planner's loop after each wake-up, and SampleClockLoop::run_realtime around each sample.
+// Where the passes are: node::SampleRelay around each run of the handler (planner, controller
+// and allocator in both modes, the plant in lockstep), and SampleClockLoop::run_realtime around
+// each sample.
 //
 // The counting build (tests/integration/CMakeLists.txt: bin/counted/) links
 // tests/support/malloc_counter.cpp, which defines pgpc_loop_allocations(); node::Node writes its

@@ -1,6 +1,6 @@
 #pragma once
 // Realtime hygiene of a loop process (deploy file key `realtime`, config/deploy_config.hpp):
-// SCHED_FIFO where permitted, the pages it touches locked, its loop thread pinned to a CPU list,
+// SCHED_FIFO where permitted, the pages it touches locked, its threads pinned to a CPU list,
 // and what it then holds in memory, for its stats file. Linux only.
 //
 // Memory: mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT) locks each page when it is first

@@ -12,9 +12,8 @@
 //
 // On DriveState k it makes sure windows k and k+1 (up to K - 1) are published, so from the second
 // sample on the controller finds its window waiting. The horizon N is the controller's (its config
-// file, processes.gpc_controller.config). In lockstep it takes and writes in Fast DDS's receive
-// thread (node::LockstepRelay), as the controller and the allocator do; in realtime on its own
-// thread, woken by the WaitSet.
+// file, processes.gpc_controller.config). It takes and writes in Fast DDS's receive thread
+// (node::SampleRelay), as the controller and the allocator do.
 //
 //   trajectory_planner --deploy FILE [--config FILE] [--domain N] [--out DIR]
 
@@ -25,7 +24,6 @@
 #include "dds/node.hpp"
 #include "dds/node_message.hpp"
 #include "robot/robot_config.hpp"
-#include "run/loop_pass.hpp"
 #include "trajectory/trajectory.hpp"
 #include "trajectory/trajectory_config.hpp"
 
@@ -33,7 +31,6 @@ namespace pgpc {
 namespace {
 
 using dds::TakeResult;
-using dds::WaitResult;
 using node::valid_sequence;
 using ull = unsigned long long;
 
@@ -98,42 +95,27 @@ int run_planner(node::Node& node) {
     return true;
   };
 
-  if (node.lockstep()) {
-    // In Fast DDS's receive thread (node::LockstepRelay), as the controller and the allocator:
-    // one try at write(); a full KEEP_ALL history hands `window` to this thread, which retries.
-    node::LockstepRelay relay([&] {
-      for (;;) {
-        while (next_window < window_end) {
-          fill_window(next_window);
-          if (!windows.write(window)) return false;  // to serve()
-          ++next_window;
-        }
-        if (states.take(state) != TakeResult::kSample) return true;
-        accept_state();
-      }
-    });
-    relay.attach(states);
-    relay.serve(
-        [&] {
-          node.publish(windows, window);
-          ++next_window;
-        },
-        [&] { node.check_peer(states.matched(), states.topic_name()); });
-  }
-  while (!node.lockstep() && !dds::stop_requested()) {
-    const WaitResult waited = states.wait(node::kPoll);
-    if (waited == WaitResult::kTimeout) node.check_peer(states.matched(), states.topic_name());
-    if (waited != WaitResult::kReady) continue;
-    const LoopPass pass;  // run/loop_pass.hpp: the samples' take, step and write
-    while (states.take(state) == TakeResult::kSample) {
-      if (!accept_state()) continue;
-      while (next_window < window_end && !dds::stop_requested()) {
+  // In Fast DDS's receive thread (node::SampleRelay), in both timing modes, as the controller
+  // and the allocator: one try at write(); a full KEEP_ALL history (lockstep) hands `window` to
+  // this thread, which retries.
+  node::SampleRelay relay([&] {
+    for (;;) {
+      while (next_window < window_end) {
         fill_window(next_window);
-        node.publish(windows, window);
+        if (!windows.write(window)) return false;  // to serve()
         ++next_window;
       }
+      if (states.take(state) != TakeResult::kSample) return true;
+      accept_state();
     }
-  }
+  });
+  relay.attach(states);
+  relay.serve(
+      [&] {
+        node.publish(windows, window);
+        ++next_window;
+      },
+      [&] { node.check_peer(states.matched(), states.topic_name()); });
   node.flush(windows);
   return node::kExitOk;
 }

@@ -36,7 +36,7 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
 
   DeployConfig deploy = load_deploy(source_path("tests/deploy/small_sim.yaml"));
   deploy.timing = TimingMode::kRealtime;
-  // The clock owner's loop thread pinned to the last CPU, the others left to the scheduler.
+  // The clock owner pinned to the last CPU, the others left to the scheduler.
   const std::vector<int> all_cpus = this_thread_cpus();
   deploy.realtime.process_cpus = {{"plant", {all_cpus.back()}}};
 
@@ -80,7 +80,7 @@ TEST(RealtimeLaunch, TracksWithinTwiceTheLockstepErrorAtTenMilliseconds) {
                   *misses, error.value_or(-1.0));
       continue;
     }
-    // Realtime hygiene as the stats files report it: the plant's loop thread on its CPU, the
+    // Realtime hygiene as the stats files report it: the plant on its CPU, the
     // controller's free; SCHED_FIFO and the memory lock where this process may (root).
     const YAML::Node plant_rt =
         json_at(load_json(dir.file(tag + "/plant_simulator.json")), "realtime");

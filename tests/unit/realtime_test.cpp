@@ -1,4 +1,4 @@
-// Realtime hygiene (run/realtime.hpp) and the deploy file's `realtime` key: the loop thread is
+// Realtime hygiene (run/realtime.hpp) and the deploy file's `realtime` key: a thread is
 // pinned to the CPUs the file names, a CPU the process cannot use is named before anything
 // runs, and the keys are strict.
 

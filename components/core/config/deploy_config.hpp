@@ -48,14 +48,14 @@ struct SecurityConfig {
 /// Realtime hygiene (deploy file key `realtime`; with `timing: realtime` only): the loop
 /// processes (not the recorder) run at SCHED_FIFO `priority` where permitted, lock the pages they
 /// touch (mlockall with MCL_ONFAULT: what the process uses, not every mapping it reserves), and
-/// pin their loop thread to a CPU list: `cpus` for every loop process, or `processes.<name>.cpus`
+/// pin their threads to a CPU list: `cpus` for every loop process, or `processes.<name>.cpus`
 /// for one (trajectory_planner, gpc_controller, drive_allocator, plant).
 struct RealtimeConfig {
   int priority = 40;        ///< SCHED_FIFO priority, 1..98 (below the kernel's IRQ threads at 50)
   bool lock_memory = true;  ///< false: pages may be swapped out (a major fault stalls the loop)
-  std::vector<int> cpus;    ///< every loop thread's CPUs; empty: not pinned
+  std::vector<int> cpus;    ///< every loop process's CPUs; empty: not pinned
   std::vector<std::pair<std::string, std::vector<int>>> process_cpus;  ///< per process entry
-  /// The loop thread's CPUs of a component (plant_simulator and hardware_bridge: `plant`).
+  /// The CPUs of a component (plant_simulator and hardware_bridge: `plant`).
   const std::vector<int>& loop_cpus(const std::string& component) const;
 };
 
