@@ -10,6 +10,8 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -183,17 +185,28 @@ std::string drives_plant(const std::string& name, bool encoders) {
   return file;
 }
 
-/// The default controller with the observer entry `observer` (the text after `observer: `).
-std::string default_with_observer(const std::string& name, const std::string& observer) {
-  const std::string file = ::testing::TempDir() + "default_observer_" + name + ".yaml";
+/// default.yaml with the observer entry `observer` (the text after `observer: `) and the other
+/// replacements {from, to}.
+std::string default_controller_with(const std::string& file_name, const std::string& observer,
+                                    const std::vector<std::pair<std::string, std::string>>& more) {
+  const std::string file = ::testing::TempDir() + file_name + ".yaml";
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
-  const std::size_t at = text.find(on);
-  EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
-  if (at != std::string::npos) text.replace(at, on.size(), "observer: " + observer);
+  std::vector<std::pair<std::string, std::string>> replacements = {
+      {"observer: {enabled: true, gain: 1.0, acceleration_trend: true}", "observer: " + observer}};
+  replacements.insert(replacements.end(), more.begin(), more.end());
+  for (const auto& [from, to] : replacements) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
   std::ofstream(file) << text;
   return file;
+}
+
+/// The default controller with the observer entry `observer` (the text after `observer: `).
+std::string default_with_observer(const std::string& name, const std::string& observer) {
+  return default_controller_with("default_observer_" + name, observer, {});
 }
 
 TEST(OffsetFree, TheObserverRemovesMostOfAModelErrorTheControllerDoesNotKnow) {
@@ -263,21 +276,9 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
 /// The default controller with antibacklash (tau_min 0.5 N m, alternating signs) and the
 /// observer entry `observer` (the text after `observer: `).
 std::string default_with_antibacklash(const std::string& name, const std::string& observer) {
-  const std::string file = ::testing::TempDir() + "default_ab_" + name + ".yaml";
-  std::ifstream in(source_path("config/controllers/default.yaml"));
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
-  const std::size_t at = text.find(on);
-  EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
-  if (at != std::string::npos) text.replace(at, on.size(), "observer: " + observer);
-  const std::string off = "antibacklash: false";
-  const std::size_t ab = text.find(off);
-  EXPECT_NE(ab, std::string::npos) << "default.yaml no longer says " << off;
-  if (ab != std::string::npos) {
-    text.replace(ab, off.size(), "antibacklash: true\n  signs: [1, -1, 1, -1]\n  tau_min: 0.5");
-  }
-  std::ofstream(file) << text;
-  return file;
+  return default_controller_with(
+      "default_ab_" + name, observer,
+      {{"antibacklash: false", "antibacklash: true\n  signs: [1, -1, 1, -1]\n  tau_min: 0.5"}});
 }
 
 /// The largest |FM_i| of a run [N, N m].
