@@ -291,6 +291,12 @@ TakeResult ReaderEndpoint::take_loan(const void*& sample) noexcept {
   }
 }
 
+bool ReaderEndpoint::loan_intact() noexcept {
+  if (!impl_->has_loan || impl_->loaned.length() != 1) return false;
+  const FastDdsCall call;
+  return impl_->reader->is_sample_valid(impl_->loaned.buffer()[0], &impl_->loaned_info[0]);
+}
+
 void ReaderEndpoint::return_loan() noexcept {
   if (!impl_->has_loan) return;
   const FastDdsCall call;

@@ -145,7 +145,8 @@ int run(const Component& component, int argc, char** argv, const std::function<i
       dds::log_error("%s: realtime cpus: %s", deploy.source.c_str(), unavailable.c_str());
       return kExitConfig;
     }
-    // Before any other thread exists, so that Fast DDS's threads inherit the policy.
+    // Before Fast DDS's threads exist, so that they inherit the policy (the signal watcher,
+    // started above, does not: it only turns a signal into a stop request).
     const RealtimeConfig& rt = deploy.realtime;
     std::string why;
     if (rt.priority == 0) {

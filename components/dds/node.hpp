@@ -326,8 +326,10 @@ class Node {
 /// (a KEEP_ALL history full: the recorder lags), `work` returns false and the sample goes to
 /// serve(), which publishes it from the component's thread (node.publish retries) and then runs
 /// `work` again. Meanwhile callbacks do nothing (lockstep: no further input comes before the
-/// answer; realtime writers are best-effort and never wait). `work` runs one call at a time, in
-/// a callback's thread or serve()'s.
+/// answer; realtime writers are best-effort or KEEP_LAST and never wait). `work` runs one call at
+/// a time, in a callback's thread or serve()'s. Declare the relay in a block that ends before the
+/// component flushes its writers: its destructor detaches the readers, so no callback runs
+/// `work` once serve() returned.
 class SampleRelay {
  public:
   explicit SampleRelay(std::function<bool()> work) : work_(std::move(work)) {}

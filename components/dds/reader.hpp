@@ -54,7 +54,12 @@ class Reader {
       result = endpoint_.take_loan(lent);
       if (result == TakeResult::kSample) {
         sample = *static_cast<const T*>(lent);
+        const bool intact = endpoint_.loan_intact();
         endpoint_.return_loan();
+        if (!intact) {  // overwritten in the writer's pool while copied: lost, counted
+          overwritten_.fetch_add(1, std::memory_order_relaxed);
+          return TakeResult::kError;
+        }
       }
     } else {
       result = endpoint_.take(&sample);
@@ -93,11 +98,17 @@ class Reader {
     return out_of_bounds_.load(std::memory_order_relaxed);
   }
 
+  /// Samples lost by take() because the writer reused the lent slot while it was copied.
+  std::uint64_t overwritten() const noexcept {
+    return overwritten_.load(std::memory_order_relaxed);
+  }
+
   static constexpr const char* topic_name() noexcept { return TopicTraits<T>::kTopic; }
 
  private:
   detail::ReaderEndpoint endpoint_;
   std::atomic<std::uint64_t> out_of_bounds_{0};
+  std::atomic<std::uint64_t> overwritten_{0};
 };
 
 }  // namespace pgpc::dds

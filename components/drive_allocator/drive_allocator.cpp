@@ -120,24 +120,26 @@ int run_allocator(node::Node& node) {
     next = command.sample() + 1;
   };
 
-  // In Fast DDS's receive thread (node::SampleRelay), in both timing modes (one wake-up per
-  // hop): one try at write(); a full KEEP_ALL history (lockstep, the recorder lagging) hands the
-  // command to this thread, which retries.
-  node::SampleRelay relay([&] {
-    while (forces.take(force) == TakeResult::kSample) {
-      if (!allocate()) continue;
-      if (!commands.write(command)) return false;  // to serve()
-      published();
-    }
-    return true;
-  });
-  relay.attach(forces);
-  relay.serve(
-      [&] {
-        node.publish(commands, command);
+  {  // the relay detaches its readers at the end: no callback runs during the flush
+    // In Fast DDS's receive thread (node::SampleRelay), in both timing modes (one wake-up per
+    // hop): one try at write(); a full KEEP_ALL history (lockstep, the recorder lagging) hands the
+    // command to this thread, which retries.
+    node::SampleRelay relay([&] {
+      while (forces.take(force) == TakeResult::kSample) {
+        if (!allocate()) continue;
+        if (!commands.write(command)) return false;  // to serve()
         published();
-      },
-      [&] { node.check_peer(forces.matched(), forces.topic_name()); });
+      }
+      return true;
+    });
+    relay.attach(forces);
+    relay.serve(
+        [&] {
+          node.publish(commands, command);
+          published();
+        },
+        [&] { node.check_peer(forces.matched(), forces.topic_name()); });
+  }
   node.flush(commands);
   return node::kExitOk;
 }

@@ -134,52 +134,69 @@ int run_controller(node::Node& node) {
     next = force.sample() + 1;
   };
 
-  // In Fast DDS's receive thread (node::SampleRelay), from either reader's callback, in both
-  // timing modes (one wake-up per hop): a state whose window has not come yet is held until the
-  // window's callback. In realtime a newer state replaces a held one, which is dropped and
-  // counted; in lockstep no newer state comes before the answer.
-  bool held = false;  // `state` waits for its window
-  std::chrono::steady_clock::time_point held_since{};
-  DriveState incoming = dds::make_sample<DriveState>();
-  node::SampleRelay relay([&] {
-    take_windows();
-    for (;;) {
-      if (!held || !lockstep) {
-        if (states.take(incoming) == TakeResult::kSample) {
-          if (!check_state(incoming)) continue;
-          if (held) {
-            node.drop("DriveState %llu: no ReferenceWindow before DriveState %llu came",
-                      static_cast<ull>(state.sample()), static_cast<ull>(incoming.sample()));
+  {  // the relay detaches its readers at the end: no callback runs during the flush
+    // In Fast DDS's receive thread (node::SampleRelay), from either reader's callback, in both
+    // timing modes (one wake-up per hop): a state whose window has not come yet is held until the
+    // window's callback. In realtime a newer state replaces a held one, which is dropped and
+    // counted, and a state held for more than one sample is dropped when the next callback comes
+    // (as the WaitSet loop dropped it after one sample); in lockstep no newer state comes before
+    // the answer.
+    bool held = false;  // `state` waits for its window
+    std::chrono::steady_clock::time_point held_since{};
+    DriveState incoming = dds::make_sample<DriveState>();
+    node::SampleRelay relay([&] {
+      take_windows();
+      for (;;) {
+        if (!held || !lockstep) {
+          if (states.take(incoming) == TakeResult::kSample) {
+            if (!check_state(incoming)) continue;
+            if (held) {
+              if (incoming.sample() <= state.sample()) {  // a duplicate or an older one
+                node.drop("DriveState %llu: not newer than the held DriveState %llu",
+                          static_cast<ull>(incoming.sample()), static_cast<ull>(state.sample()));
+                continue;
+              }
+              node.drop("DriveState %llu: no ReferenceWindow before DriveState %llu came",
+                        static_cast<ull>(state.sample()), static_cast<ull>(incoming.sample()));
+            }
+            state = incoming;
+            held = true;
+            held_since = std::chrono::steady_clock::now();
+            continue;
           }
-          state = incoming;
-          held = true;
-          held_since = std::chrono::steady_clock::now();
+          if (!held) return true;
+        }
+        if (!lockstep && std::chrono::steady_clock::now() - held_since > node.sample_period()) {
+          // Realtime: its window did not come within one sample; the answer would be stale.
+          node.drop("DriveState %llu: no ReferenceWindow within one sample",
+                    static_cast<ull>(state.sample()));
+          next = state.sample() + 1;
+          held = false;
           continue;
         }
-        if (!held) return true;
-      }
-      const ReferenceRing::Window* w = references.find(state.sample());
-      if (w == nullptr) return true;
-      held = false;
-      control(*w);
-      if (!forces.write(force)) return false;  // to serve()
-      published();
-    }
-  });
-  relay.attach(windows);
-  relay.attach(states);
-  relay.serve(
-      [&] {
-        node.publish(forces, force);
+        const ReferenceRing::Window* w = references.find(state.sample());
+        if (w == nullptr) return true;
+        held = false;
+        control(*w);
+        if (!forces.write(force)) return false;  // to serve()
         published();
-      },
-      [&] {
-        node.check_peer(states.matched(), states.topic_name());
-        if (lockstep && held &&
-            std::chrono::steady_clock::now() - held_since > node::kLockstepTimeout) {
-          throw node::Fault("no ReferenceWindow for sample " + std::to_string(state.sample()));
-        }
-      });
+      }
+    });
+    relay.attach(windows);
+    relay.attach(states);
+    relay.serve(
+        [&] {
+          node.publish(forces, force);
+          published();
+        },
+        [&] {
+          node.check_peer(states.matched(), states.topic_name());
+          if (lockstep && held &&
+              std::chrono::steady_clock::now() - held_since > node::kLockstepTimeout) {
+            throw node::Fault("no ReferenceWindow for sample " + std::to_string(state.sample()));
+          }
+        });
+  }
   node.flush(forces);
   return supervision.faulted() ? node::kExitFault : node::kExitOk;
 }

@@ -95,27 +95,29 @@ int run_planner(node::Node& node) {
     return true;
   };
 
-  // In Fast DDS's receive thread (node::SampleRelay), in both timing modes, as the controller
-  // and the allocator: one try at write(); a full KEEP_ALL history (lockstep) hands `window` to
-  // this thread, which retries.
-  node::SampleRelay relay([&] {
-    for (;;) {
-      while (next_window < window_end) {
-        fill_window(next_window);
-        if (!windows.write(window)) return false;  // to serve()
-        ++next_window;
+  {  // the relay detaches its readers at the end: no callback runs during the flush
+    // In Fast DDS's receive thread (node::SampleRelay), in both timing modes, as the controller
+    // and the allocator: one try at write(); a full KEEP_ALL history (lockstep) hands `window` to
+    // this thread, which retries.
+    node::SampleRelay relay([&] {
+      for (;;) {
+        while (next_window < window_end) {
+          fill_window(next_window);
+          if (!windows.write(window)) return false;  // to serve()
+          ++next_window;
+        }
+        if (states.take(state) != TakeResult::kSample) return true;
+        accept_state();
       }
-      if (states.take(state) != TakeResult::kSample) return true;
-      accept_state();
-    }
-  });
-  relay.attach(states);
-  relay.serve(
-      [&] {
-        node.publish(windows, window);
-        ++next_window;
-      },
-      [&] { node.check_peer(states.matched(), states.topic_name()); });
+    });
+    relay.attach(states);
+    relay.serve(
+        [&] {
+          node.publish(windows, window);
+          ++next_window;
+        },
+        [&] { node.check_peer(states.matched(), states.topic_name()); });
+  }
   node.flush(windows);
   return node::kExitOk;
 }

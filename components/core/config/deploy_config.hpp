@@ -51,7 +51,7 @@ struct SecurityConfig {
 /// pin their threads to a CPU list: `cpus` for every loop process, or `processes.<name>.cpus`
 /// for one (trajectory_planner, gpc_controller, drive_allocator, plant).
 struct RealtimeConfig {
-  int priority = 40;        ///< SCHED_FIFO priority, 1..98 (below the kernel's IRQ threads at 50)
+  int priority = 40;        ///< SCHED_FIFO priority 1..98; the default 40 is below IRQ threads' 50
   bool lock_memory = true;  ///< false: pages may be swapped out (a major fault stalls the loop)
   std::vector<int> cpus;    ///< every loop process's CPUs; empty: not pinned
   std::vector<std::pair<std::string, std::vector<int>>> process_cpus;  ///< per process entry

@@ -63,6 +63,9 @@ class ReaderEndpoint {
   /// The oldest unread sample on loan (no copy, no deserialization: with data sharing it lies in
   /// the writer's segment); kSample sets `sample`, valid until return_loan(). Plain types only.
   TakeResult take_loan(const void*& sample) noexcept;
+  /// After copying the lent sample: false when the writer reused its slot meanwhile (data
+  /// sharing: the copy may mix two samples; DataReader::is_sample_valid).
+  bool loan_intact() noexcept;
   void return_loan() noexcept;
   bool data_sharing() const noexcept;
   WaitResult wait(std::chrono::nanoseconds timeout) noexcept;
