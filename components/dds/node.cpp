@@ -140,11 +140,6 @@ int run(const Component& component, int argc, char** argv, const std::function<i
   }
 
   if (component.realtime_priority && deploy.timing == TimingMode::kRealtime) {
-    const std::string unavailable = cpus_unavailable(deploy.realtime.loop_cpus(component.name));
-    if (!unavailable.empty()) {
-      dds::log_error("%s: realtime cpus: %s", deploy.source.c_str(), unavailable.c_str());
-      return kExitConfig;
-    }
     // Before Fast DDS's threads exist, so that they inherit the policy (the signal watcher,
     // started above, does not: it only turns a signal into a stop request).
     const RealtimeConfig& rt = deploy.realtime;

@@ -42,6 +42,9 @@ bool lock_touched_memory(std::string* why) {
 }
 
 void pin_this_thread(const std::vector<int>& cpus) {
+  // The kernel would pin to the CPUs of the list it allows and say nothing of the others.
+  const std::string unavailable = cpus_unavailable(cpus);
+  if (!unavailable.empty()) throw std::runtime_error(unavailable);
   cpu_set_t set;
   CPU_ZERO(&set);
   for (const int cpu : cpus) {

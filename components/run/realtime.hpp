@@ -23,12 +23,13 @@ bool set_fifo_priority(int priority, std::string* why);
 /// reason in *why, where the RLIMIT_MEMLOCK does not allow it (root or unlimited: allowed).
 bool lock_touched_memory(std::string* why);
 
-/// Pins the calling thread to `cpus`; throws std::runtime_error naming the list and the reason
-/// (a CPU this host does not have, or outside the process's cgroup) when the kernel refuses.
+/// Pins the calling thread to `cpus`; throws std::runtime_error naming the CPUs and the reason
+/// when any of them is not available to it (cpus_unavailable: a CPU this host does not have, or
+/// outside the process's cgroup) or the kernel refuses.
 void pin_this_thread(const std::vector<int>& cpus);
 
 /// Empty when the calling thread may run on every CPU of `cpus`; else why not, naming the CPUs
-/// it may run on. For a check at start-up, before the thread is pinned.
+/// it may run on.
 std::string cpus_unavailable(const std::vector<int>& cpus);
 
 /// The CPUs the calling thread may run on, ascending.
