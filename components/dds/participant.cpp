@@ -262,7 +262,13 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
   transport.user_transports.clear();
   transport.user_transports.push_back(std::make_shared<ValidatingTransportDescriptor>(
       std::move(udp), rtps_counters, options.rtps_limits));
-  if (options.transport == Transport::kShm) {
+  // Under DDS Security a shm deployment leaves SHM out and keeps to UDP on loopback: data
+  // sharing is refused under protection, and then Fast DDS 2.9 sends every best-effort sample
+  // over both transports (it selects a reader's SHM and UDP locators alike; probed: two SHM and
+  // two UDP sends per DriveCommand with two readers), so every receiver decrypted it twice.
+  // Reliable samples went over SHM only, and lockstep runs as fast over UDP (deploy/README.md,
+  // "Transport").
+  if (options.transport == Transport::kShm && !options.security) {
     auto shm = std::make_shared<rtps::SharedMemTransportDescriptor>();
     // RTPSParticipantImpl's built-in SHM: twice the larger socket buffer (0: its 512 KiB
     // default), the UDP transport's maximum message size.

@@ -84,8 +84,8 @@ struct ParticipantOptions {
   RtpsLimits rtps_limits;
   /// DDS Security on with these files; empty: off (no authentication, nothing encrypted).
   /// With it on, data sharing is off on every endpoint (Fast DDS refuses it under
-  /// protection): samples go as protected RTPS over SHM or UDP (writers still lend from their
-  /// own pool).
+  /// protection): samples go as protected RTPS over UDP, on loopback with kShm (which then
+  /// leaves SHM out: participant.cpp says why); writers still lend from their own pool.
   std::optional<SecurityFiles> security;
   /// Discovery: kMulticast (simple discovery, Fast DDS's default), kServer (a client of the
   /// Fast DDS Discovery Server at discovery_server "IP:PORT", server id 0, the GUID prefix

@@ -77,9 +77,10 @@ void say(const char* format, ...) {
 }
 
 /// Takes every sample of one topic into the table (when there is one) and into run.mcap (when
-/// it is recorded) until `done` (one thread per Reader). `in_callback` (lockstep): taken in Fast
-/// DDS's receive thread (dds::Reader::set_on_data) as each sample arrives, not by this thread
-/// after a WaitSet wake-up: four fewer thread wake-ups per sample on a machine the loop shares.
+/// it is recorded) until `done` (one thread per Reader). `in_callback`: taken in Fast DDS's
+/// receive thread (dds::Reader::set_on_data) as each sample arrives, not by this thread after a
+/// WaitSet wake-up: four fewer thread wake-ups per sample on a machine the loop shares (the loop
+/// topics in both timing modes; the status readers keep their thread).
 template <typename T, typename R = dds::Reader<T>>
 void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atomic<bool>& done,
              bool in_callback = false) {
@@ -171,7 +172,9 @@ int run_recorder(node::Node& node) {
   node.ready();
 
   std::atomic<bool> done{false};
-  const bool in_callback = node.lockstep();
+  // In realtime too: the recorder is off the loop's path but shares its CPUs (on 2 vCPUs the
+  // WaitSet hand-offs made it the busiest process of a 1 ms run).
+  const bool in_callback = true;
   std::thread threads[] = {
       std::thread(
           [&] { collect<ReferenceWindow>(references, &table, mcap.get(), done, in_callback); }),

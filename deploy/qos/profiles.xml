@@ -33,6 +33,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -86,6 +88,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -139,6 +143,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -194,6 +200,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -247,6 +255,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
@@ -297,6 +307,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
@@ -325,6 +337,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
@@ -353,6 +367,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>

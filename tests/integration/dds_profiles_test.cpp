@@ -167,6 +167,20 @@ TEST_F(ShippedProfiles, ReferenceKeepsAFewAndLockstepKeepsAll) {
   EXPECT_EQ(r.resource_limits().max_samples, 64);
 }
 
+TEST_F(ShippedProfiles, ReliableLoopWritersSendHeartbeatsOnlyAtTheirPeriod) {
+  // A heartbeat piggybacked on a DATA asks every reader for an ACKNACK at once: two more
+  // messages per sample and reader, each protected under DDS Security (QOS.md).
+  for (const std::string topic : {"reference", "drive_state", "generalized_force", "drive_command"}) {
+    for (const std::string mode : {"", "lockstep_"}) {
+      const std::string profile = "pgpc_" + topic + "_" + mode + "writer";
+      SCOPED_TRACE(profile);
+      EXPECT_TRUE(writer_qos(profile).reliable_writer_qos().disable_heartbeat_piggyback);
+    }
+  }
+  // The status keeps its piggyback: a lost FAULT or STOPPED is asked for at once.
+  EXPECT_FALSE(writer_qos("pgpc_status_writer").reliable_writer_qos().disable_heartbeat_piggyback);
+}
+
 TEST_F(ShippedProfiles, StatusIsTransientLocalSoALateLauncherSeesTheState) {
   const fdds::DataWriterQos w = writer_qos("pgpc_status_writer");
   EXPECT_EQ(w.reliability().kind, fdds::RELIABLE_RELIABILITY_QOS);
