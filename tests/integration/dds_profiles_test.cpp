@@ -170,7 +170,8 @@ TEST_F(ShippedProfiles, ReferenceKeepsAFewAndLockstepKeepsAll) {
 TEST_F(ShippedProfiles, ReliableLoopWritersSendHeartbeatsOnlyAtTheirPeriod) {
   // A heartbeat piggybacked on a DATA asks every reader for an ACKNACK at once: two more
   // messages per sample and reader, each protected under DDS Security (QOS.md).
-  for (const std::string topic : {"reference", "drive_state", "generalized_force", "drive_command"}) {
+  for (const std::string topic :
+       {"reference", "drive_state", "generalized_force", "drive_command"}) {
     for (const std::string mode : {"", "lockstep_"}) {
       const std::string profile = "pgpc_" + topic + "_" + mode + "writer";
       SCOPED_TRACE(profile);
