@@ -423,6 +423,7 @@ void Node::take_statuses() {
       statuses_[v.name] = v;
       if (!is_clock_client(v.name)) {
         if (v.state == STATE_STOPPED && !clock_stopped_.load()) {
+          clock_samples_.store(v.samples);
           clock_stopped_.store(true);
           clock_stopped_now = true;
         }

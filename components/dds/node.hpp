@@ -199,6 +199,8 @@ class Node {
   void wait_until_ready(const std::vector<std::string>& names);
   /// True once the clock owner reported STOPPED.
   bool clock_stopped() const noexcept { return clock_stopped_.load(); }
+  /// The samples the clock owner reported with its STOPPED (how many it ran); 0 before.
+  std::uint64_t clock_samples() const noexcept { return clock_samples_.load(); }
   /// Default true: the clock owner's STOPPED requests a stop. The recorder sets false and
   /// polls clock_stopped(), to drain what is still in flight.
   void set_stop_with_clock(bool stop) noexcept { stop_with_clock_.store(stop); }
@@ -290,6 +292,7 @@ class Node {
   std::condition_variable statuses_changed_;
   std::map<std::string, StatusView> statuses_;
   std::atomic<bool> clock_stopped_{false};
+  std::atomic<std::uint64_t> clock_samples_{0};
   std::atomic<bool> stop_with_clock_{true};
   std::function<void(const StatusView&)> on_status_change_;
   mutable std::mutex own_mutex_;  // guards own_fault_ and own_notified_

@@ -224,10 +224,13 @@ int run_recorder(node::Node& node) {
   for (std::thread& t : threads) t.join();
 
   const std::uint64_t streamed_before_end = table.written();
-  // Every sample up to the newest state heard is a row; a state lost on the way (realtime)
-  // leaves its row marked missing. (Up to the first gap only, a run at Ts = 1 ms lost its last
-  // second of rows: those the lag had not yet let through.)
-  const std::uint64_t count = std::max(table.heard(), table.written());
+  // Every sample the clock owner ran (its STOPPED says how many), or up to the newest state
+  // heard, is a row; a state lost on the way (realtime) leaves its row marked missing, the last
+  // ones too. (Up to the first gap only, a run at Ts = 1 ms lost its last second of rows: those
+  // the lag had not yet let through. Up to the newest state heard, a run whose last best-effort
+  // states were lost recorded fewer rows than the plant ran, and the launcher failed it.)
+  const std::uint64_t count =
+      std::min(K, std::max({table.heard(), table.written(), node.clock_samples()}));
   stream(count);
   csv.close();
   RunSummary summary = log.summarize(setup.deploy.supervision.limit_hit_share);
