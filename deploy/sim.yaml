@@ -14,6 +14,10 @@ robot: ../config/robots/planar_4rrr.yaml   # the laboratory-scale robot
 following_error: {position: 0.02, orientation: 0.1, time: 0.05}   # [m], [rad], [s]
 # A run whose allocations hit the torque limits in more than this share of its samples fails.
 limit_hit_share: 0.05
+# Lockstep scheduling: `priority` 1..98 runs every process of a lockstep run, the recorder too, at
+# SCHED_FIFO (root or CAP_SYS_NICE): on the 2-vCPU VM about 34x real time instead of 12-20x, but
+# the run then takes the machine while it lasts. 0: normal scheduling.
+lockstep: {priority: 0}
 dds:
   domain_id: 42
   qos_profiles: qos/profiles.xml

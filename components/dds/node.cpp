@@ -139,6 +139,18 @@ int run(const Component& component, int argc, char** argv, const std::function<i
     return kExitConfig;
   }
 
+  if (deploy.timing == TimingMode::kLockstep && deploy.lockstep.priority > 0) {
+    // Every process of a lockstep run, the recorder included (deploy_config.hpp says why);
+    // before Fast DDS's threads exist, so that they inherit it.
+    std::string why;
+    if (set_fifo_priority(deploy.lockstep.priority, &why)) {
+      realtime_applied.fifo_priority = deploy.lockstep.priority;
+      dds::log_info("lockstep: SCHED_FIFO priority %d", deploy.lockstep.priority);
+    } else {
+      dds::log_warn("lockstep: no SCHED_FIFO priority (needs root or CAP_SYS_NICE): %s",
+                    why.c_str());
+    }
+  }
   if (component.realtime_priority && deploy.timing == TimingMode::kRealtime) {
     // Before Fast DDS's threads exist, so that they inherit the policy (the signal watcher,
     // started above, does not: it only turns a signal into a stop request).
@@ -581,6 +593,10 @@ void Node::write_stats(int exit_code) const {
             ", \"loop_cpus\": " + cpu_list_json(realtime_applied_.loop_cpus) +
             ", \"vm_rss_kb\": " + std::to_string(memory.vm_rss_kb) +
             ", \"vm_lck_kb\": " + std::to_string(memory.vm_lck_kb) + "}");
+  }
+  if (deploy_.timing == TimingMode::kLockstep) {
+    out.add_json("lockstep",
+                 "{\"fifo_priority\": " + std::to_string(realtime_applied_.fifo_priority) + "}");
   }
   if (pgpc_loop_allocations != nullptr) {
     // The allocation-counting build (run/loop_pass.hpp): allocations in the loop passes after

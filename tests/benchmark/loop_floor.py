@@ -16,7 +16,8 @@ machine that gets busier or quieter does not favour one mode):
     same message sizes and the plant's rules for deadlines, the stand-ins spinning for the
     measured cost of the real controller step and allocation (below);
   - lockstep_security_on / lockstep_security_off: lockstep at Ts = 0.01 s, x real time counted
-    from the first sample to the last (the plant's loop_wall_s; start-up apart).
+    from the first sample to the last (the plant's loop_wall_s; start-up apart); the same with
+    `_fifo`: `lockstep: {priority: 40}`, every process of the run at SCHED_FIFO 40.
 R rounds (default 3); each realtime run has the samples of the default trajectory at 1 ms,
 --repeat-trajectory times (default 1: 5,701 samples).
 
@@ -57,9 +58,14 @@ import loop_latency  # noqa: E402  (its CPU sampler of the component processes)
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PERCENTILES = ["p50_us", "p90_us", "p99_us", "p99_9_us", "max_us"]
 REALTIME_MODES = ["dds_security_on", "dds_security_off", "udp"]
-LOCKSTEP_MODES = ["lockstep_security_on", "lockstep_security_off"]
+LOCKSTEP_MODES = ["lockstep_security_on", "lockstep_security_off",
+                  "lockstep_security_on_fifo", "lockstep_security_off_fifo"]
+# The lockstep modes' `lockstep: {priority}` (deploy_config.hpp): 0 normal scheduling, else
+# every process of the run at SCHED_FIFO (where permitted: loop.json records what was applied).
+LOCKSTEP_FIFO_PRIORITY = 40
 DOMAINS = {"dds_security_on": 170, "dds_security_off": 171,
-           "lockstep_security_on": 172, "lockstep_security_off": 173}
+           "lockstep_security_on": 172, "lockstep_security_off": 173,
+           "lockstep_security_on_fifo": 174, "lockstep_security_off_fifo": 175}
 TS_REALTIME = 0.001
 TS_LOCKSTEP = 0.01
 # The default controller (config/controllers/default.yaml: two-step, square root, N = 10,
@@ -109,7 +115,7 @@ def write_trajectory(tmp, times):
     return path, sum(float(s["duration"]) for s in doc["segments"])
 
 
-def write_deploy(tmp, name, Ts, timing, security, trajectory):
+def write_deploy(tmp, name, Ts, timing, security, trajectory, lockstep_priority=0):
     """deploy/sim.yaml with Ts, timing, security and the trajectory set; absolute paths (paths in
     a deploy file are relative to its own folder)."""
     src = os.path.join(ROOT, "deploy", "sim.yaml")
@@ -127,6 +133,8 @@ def write_deploy(tmp, name, Ts, timing, security, trajectory):
     for entry in doc["processes"].values():
         entry["config"] = resolve(src, entry["config"])
     doc["processes"]["trajectory_planner"]["config"] = trajectory
+    if lockstep_priority:
+        doc["lockstep"] = {"priority": lockstep_priority}
     path = os.path.join(tmp, f"{name}.yaml")
     with open(path, "w", encoding="utf-8") as f:
         yaml.safe_dump(doc, f, sort_keys=False)
@@ -215,6 +223,9 @@ def run_dds(bin_dir, deploy, out_dir, domain, timeout_s):
         "overruns": plant.get("simulator_overruns"),
         "loop_wall_s": plant.get("loop_wall_s"),
         "samples_per_s": plant.get("samples_per_s"),
+        # The SCHED_FIFO priority the plant ran at (0: normal scheduling, or refused).
+        "fifo_priority": ((plant.get("lockstep") or plant.get("realtime") or {})
+                          .get("fifo_priority")),
         "start_up_s": round(marks["ready_s"], 3) if "ready_s" in marks else None,
         "start_attempts": run.get("start_attempts"),
         # CPU per sample and process from "all READY" to its exit (the last reading, every
@@ -433,12 +444,13 @@ def markdown(doc):
     if doc.get("lockstep"):
         rows.append("")
         rows.append("| lockstep, Ts = 0.01 s | samples | x real time, median (per round) | "
-                    "start-up [s] |")
-        rows.append("| --- | ---: | --- | --- |")
+                    "start-up [s] | SCHED_FIFO applied |")
+        rows.append("| --- | ---: | --- | --- | --- |")
         for key, ls in doc["lockstep"].items():
             per_round = ", ".join("-" if x is None else f"{x:.1f}" for x in ls["x_real_time"])
+            applied = sorted({p for p in ls.get("fifo_priority", []) if p is not None})
             rows.append(f"| {key} | {ls['samples']} | {ls['x_real_time_median']} ({per_round}) | "
-                        f"{ls['start_up_s_median']} |")
+                        f"{ls['start_up_s_median']} | {', '.join(map(str, applied)) or '-'} |")
     return "\n".join(rows)
 
 
@@ -519,6 +531,12 @@ def main():
                                                            "lockstep", True, ls_traj)
             deploys["lockstep_security_off"] = write_deploy(tmp, "floor_ls_off", TS_LOCKSTEP,
                                                             "lockstep", False, ls_traj)
+            deploys["lockstep_security_on_fifo"] = write_deploy(
+                tmp, "floor_ls_on_fifo", TS_LOCKSTEP, "lockstep", True, ls_traj,
+                LOCKSTEP_FIFO_PRIORITY)
+            deploys["lockstep_security_off_fifo"] = write_deploy(
+                tmp, "floor_ls_off_fifo", TS_LOCKSTEP, "lockstep", False, ls_traj,
+                LOCKSTEP_FIFO_PRIORITY)
         doc["config"] = {
             "Ts_s": TS_REALTIME, "rounds": args.rounds, "samples_per_run": samples,
             "trajectory": f"config/trajectories/default.yaml x {args.repeat_trajectory}",
@@ -543,7 +561,8 @@ def main():
             shift = i % len(REALTIME_MODES)
             order = REALTIME_MODES[shift:] + REALTIME_MODES[:shift]
             if not args.no_lockstep:
-                order += LOCKSTEP_MODES[i % 2:] + LOCKSTEP_MODES[:i % 2]
+                ls_shift = i % len(LOCKSTEP_MODES)
+                order += LOCKSTEP_MODES[ls_shift:] + LOCKSTEP_MODES[:ls_shift]
             entry = {"round": i + 1, "order": order, "load_average": None, "runs": {}}
             for mode in order:
                 log(f"round {i + 1}/{args.rounds}: {mode} ...")
@@ -582,6 +601,7 @@ def main():
                     "x_real_time_median": median([r.get("x_real_time") for r in runs]),
                     "loop_wall_s": [r.get("loop_wall_s") for r in runs],
                     "start_up_s_median": median([r.get("start_up_s") for r in runs]),
+                    "fifo_priority": [r.get("fifo_priority") for r in runs],
                 }
         on = doc["ratios"].get("security_on", {})
         off = doc["ratios"].get("security_off", {})

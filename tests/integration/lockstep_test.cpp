@@ -2,8 +2,10 @@
 // reproduces gpc_offline, the single-process reference, sample for sample.
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
+#include <optional>
 #include <ostream>
 #include <string>
 
@@ -25,10 +27,15 @@ struct PaperCase {
   /// Run a copy of the file with `security: {enabled: false}`: the plain loop topics then go by
   /// data sharing with loans (components/dds/README.md), which must not change a byte either.
   bool security_off = false;
+  /// `lockstep: {priority: N}`: every process at SCHED_FIFO N (where permitted), which must not
+  /// change a byte either.
+  int fifo_priority = 0;
 };
 
 void PrintTo(const PaperCase& c, std::ostream* os) {
-  *os << c.deploy << (c.security_off ? " with security off" : "") << " on domain " << c.domain;
+  *os << c.deploy << (c.security_off ? " with security off" : "")
+      << (c.fifo_priority > 0 ? " at SCHED_FIFO " + std::to_string(c.fifo_priority) : "")
+      << " on domain " << c.domain;
 }
 
 class LockstepLaunch : public ::testing::TestWithParam<PaperCase> {};
@@ -39,10 +46,11 @@ TEST_P(LockstepLaunch, ReproducesGpcOfflineSampleForSample) {
   TempDir dir(std::string("lockstep_") + c.name);
   ProcessSweeper sweeper(dir.path());
   std::string deploy = source_path(c.deploy);
-  if (c.security_off) {
-    DeployConfig insecure = load_deploy(deploy);
-    insecure.security.enabled = false;
-    deploy = write_deploy_file(dir.file("insecure.yaml"), insecure, c.domain);
+  if (c.security_off || c.fifo_priority > 0) {
+    DeployConfig changed = load_deploy(deploy);
+    if (c.security_off) changed.security.enabled = false;
+    changed.lockstep.priority = c.fifo_priority;
+    deploy = write_deploy_file(dir.file("changed.yaml"), changed, c.domain);
   }
 
   const RunOutcome offline = run_offline(deploy, dir.file("offline"));
@@ -98,17 +106,29 @@ TEST_P(LockstepLaunch, ReproducesGpcOfflineSampleForSample) {
   const auto samples = number_at(run_json, "summary.samples");
   ASSERT_TRUE(samples.has_value()) << "run.json has no summary.samples";
   EXPECT_EQ(static_cast<std::size_t>(*samples), diff.rows_reference);
+
+  if (c.fifo_priority > 0 && ::geteuid() == 0) {
+    // Root may set SCHED_FIFO: every process says it ran at that priority, the recorder too.
+    for (const char* name : {"trajectory_planner", "gpc_controller", "drive_allocator",
+                             "plant_simulator", "recorder"}) {
+      const YAML::Node stats = load_json(dir.file(std::string("run/") + name + ".json"));
+      ASSERT_TRUE(stats) << "no or unreadable stats of " << name;
+      EXPECT_EQ(number_at(stats, "lockstep.fifo_priority"), std::optional<double>(c.fifo_priority))
+          << name;
+    }
+  }
 }
 
-INSTANTIATE_TEST_SUITE_P(PaperFigures, LockstepLaunch,
-                         ::testing::Values(PaperCase{"fig3a", "deploy/sim.yaml", 110},
-                                           PaperCase{"fig3b", "deploy/paper/fig3b.yaml", 111},
-                                           PaperCase{"fig4", "deploy/paper/fig4.yaml", 112},
-                                           PaperCase{"fig3a_security_off", "deploy/sim.yaml", 214,
-                                                     true}),
-                         [](const ::testing::TestParamInfo<PaperCase>& param_info) {
-                           return std::string(param_info.param.name);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    PaperFigures, LockstepLaunch,
+    ::testing::Values(PaperCase{"fig3a", "deploy/sim.yaml", 110},
+                      PaperCase{"fig3b", "deploy/paper/fig3b.yaml", 111},
+                      PaperCase{"fig4", "deploy/paper/fig4.yaml", 112},
+                      PaperCase{"fig3a_security_off", "deploy/sim.yaml", 214, true},
+                      PaperCase{"fig3a_fifo", "deploy/sim.yaml", 133, false, 40}),
+    [](const ::testing::TestParamInfo<PaperCase>& param_info) {
+      return std::string(param_info.param.name);
+    });
 
 }  // namespace
 }  // namespace pgpc::it

@@ -119,6 +119,15 @@ DeployConfig load_deploy_config(const std::string& file) {
     r.finish();
   }
 
+  if (root.has("lockstep")) {
+    const ConfigNode l = root.child("lockstep");
+    d.lockstep.priority = l.integer("priority", d.lockstep.priority);
+    if (d.lockstep.priority < 0 || d.lockstep.priority > 98) {
+      l.fail("priority", "must be in [1, 98] (SCHED_FIFO), or 0 for normal scheduling");
+    }
+    l.finish();
+  }
+
   const ConfigNode dds = root.child("dds");
   d.domain_id = dds.integer("domain_id");
   if (d.domain_id < 0 || d.domain_id > 232) dds.fail("domain_id", "must be in [0, 232]");

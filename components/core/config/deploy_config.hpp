@@ -59,6 +59,18 @@ struct RealtimeConfig {
   const std::vector<int>& loop_cpus(const std::string& component) const;
 };
 
+/// Lockstep scheduling (deploy file key `lockstep`; with `timing: lockstep` only): every process
+/// of the run, the recorder included, at SCHED_FIFO `priority` where permitted; 0 (the default)
+/// keeps normal scheduling. A lockstep sample is a chain of hand-offs between five processes,
+/// and under normal scheduling each woken process waits for the CPU the one before it (or
+/// anything else) still holds. The run then takes most of the machine while it lasts (the
+/// kernel keeps 5 % for normal tasks), so it is a choice for a machine given to the runs.
+/// The recorder too: lockstep's KEEP_ALL flow control waits for it, and a normal-priority
+/// recorder behind SCHED_FIFO loop processes slowed the run to a third.
+struct LockstepConfig {
+  int priority = 0;  ///< SCHED_FIFO priority 1..98; 0: normal scheduling
+};
+
 struct DeployConfig {
   std::string name;
   std::string source;
@@ -67,6 +79,7 @@ struct DeployConfig {
   double command_timeout = 0.05;  ///< realtime: no command for this long -> safe state [s]
   SupervisionConfig supervision;
   RealtimeConfig realtime;
+  LockstepConfig lockstep;
   std::string robot;  ///< robot description file
   // DDS
   int domain_id = 0;

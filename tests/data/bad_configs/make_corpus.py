@@ -85,6 +85,10 @@ case("deploy_realtime_cpu_not_a_number", {}, D + "realtime: {cpus: [one]}\n",
      "deploy.yaml", "cpus", "not a CPU number")
 case("deploy_realtime_priority_above_98", {}, D + "realtime: {priority: 99}\n",
      "deploy.yaml", "priority", "[1, 98]")
+case("deploy_lockstep_priority_negative", {}, D + "lockstep: {priority: -1}\n",
+     "deploy.yaml", "priority", "[1, 98]")
+case("deploy_lockstep_unknown_key", {}, D + "lockstep: {nice: 5}\n",
+     "deploy.yaml", "nice", "unknown")
 case("deploy_process_cpus_listed_twice", {},
      replace(D, "component: plant_simulator,", "component: plant_simulator, cpus: [0, 0],"),
      "deploy.yaml", "cpus", "listed twice")

@@ -80,6 +80,7 @@ std::string write_deploy_file(const std::string& path, const DeployConfig& d, in
     << ", lock_memory: " << (d.realtime.lock_memory ? "true" : "false");
   if (!d.realtime.cpus.empty()) y << ", cpus: " << cpu_list_json(d.realtime.cpus);
   y << "}\n"
+    << "lockstep: {priority: " << d.lockstep.priority << "}\n"
     << "dds:\n"
     << "  domain_id: " << domain << "\n"
     << "  qos_profiles: " << quoted(d.qos_profiles) << "\n"

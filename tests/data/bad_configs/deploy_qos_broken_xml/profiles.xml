@@ -33,6 +33,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -86,6 +88,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -139,6 +143,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -194,6 +200,8 @@
         </resourceLimitsQos>
       </topic>
       <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>
@@ -211,4 +219,78 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
 
-    <!-- pgpc/reference, real
+    <!-- pgpc/reference, realtime: a few windows of slack for scheduling jitter. -->
+    <data_reader profile_name="pgpc_reference_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>16</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance>
+          <allocated_samples>16</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- pgpc/reference, lockstep: KEEP_ALL; write() waits while the reader holds 64 unread. -->
+    <data_writer profile_name="pgpc_reference_lockstep_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+          <!-- data sharing: the pool holds what the readers keep (QOS.md) -->
+          <extra_samples>65</extra_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
+        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>0</sec><nanosec>100000000</nanosec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+
+    <!-- pgpc/reference, lockstep: KEEP_ALL, at most 64 unread windows. -->
+    <data_reader profile_name="pgpc_reference_lockstep_reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>1</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <data_sharing><kind>AUTOMATIC</kind></data_sharing>
+      </qos>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <!-- pgpc/drive_state, lo
