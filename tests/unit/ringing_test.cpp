@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include "offline_loop.hpp"
 #include "test_robots.hpp"
@@ -23,6 +24,12 @@ namespace pgpc {
 namespace {
 
 using test::source_path;
+
+/// A file of this process in the test's temporary folder: the tests of this file run in
+/// parallel (ctest -j) and write configs of the same names.
+std::string temp_file(const std::string& name) {
+  return ::testing::TempDir() + "pgpc_" + std::to_string(::getpid()) + "_" + name;
+}
 
 /// What the issue measures from 0.3 s after the reference comes to rest.
 struct RestMeasure {
@@ -58,7 +65,7 @@ RestMeasure measure_rest(const RunLog& log, double Ts) {
 /// `plant` the plant entry's config and anything after it.
 RunSetup dwell_setup(const std::string& name, const std::string& controller,
                      const std::string& plant = source_path("config/plants/ideal.yaml")) {
-  const std::string file = ::testing::TempDir() + "ringing_" + name + ".yaml";
+  const std::string file = temp_file("ringing_" + name + ".yaml");
   std::ofstream(file) << "name: ringing_" << name << "\nTs: 0.01\ntiming: lockstep\n"
                       << "robot: " << source_path("config/robots/planar_4rrr.yaml") << "\n"
                       << "dds: {domain_id: 0, qos_profiles: "
@@ -85,7 +92,7 @@ RunSetup dwell_setup(const std::string& name, const std::string& controller,
 /// (Fig. 3b: tau_min 0.5 N m, alternating signs) on or off.
 std::string controller_file(const std::string& name, const std::string& criterion,
                             bool antibacklash) {
-  const std::string file = ::testing::TempDir() + "ringing_ctrl_" + name + ".yaml";
+  const std::string file = temp_file("ringing_ctrl_" + name + ".yaml");
   std::ofstream out(file);
   out << "name: " << name << "\ngpc: {criterion: " << criterion
       << ", design: two_step, solver: square_root, horizon: 10, lambda: 1.0e-12}\n";
@@ -159,7 +166,7 @@ TEST(Ringing, WithAntibacklashTheTorquesSettleAroundThePreload) {
 
 /// The default controller with the observer off.
 std::string without_observer() {
-  const std::string file = ::testing::TempDir() + "default_no_observer.yaml";
+  const std::string file = temp_file("default_no_observer.yaml");
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
@@ -173,7 +180,7 @@ std::string without_observer() {
 /// config/plants/with_drives.yaml without backlash and, with `encoders` false, without
 /// quantisation and noise.
 std::string drives_plant(const std::string& name, bool encoders) {
-  const std::string file = ::testing::TempDir() + "drives_" + name + ".yaml";
+  const std::string file = temp_file("drives_" + name + ".yaml");
   std::ofstream(file)
       << "profile: with_drives\nsubsteps: 40\n"
       << "drives: {rotor_inertia: true, viscous_friction: 0.02, coulomb_friction: 0.3, "
@@ -189,7 +196,7 @@ std::string drives_plant(const std::string& name, bool encoders) {
 /// replacements {from, to}.
 std::string default_controller_with(const std::string& file_name, const std::string& observer,
                                     const std::vector<std::pair<std::string, std::string>>& more) {
-  const std::string file = ::testing::TempDir() + file_name + ".yaml";
+  const std::string file = temp_file(file_name + ".yaml");
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::vector<std::pair<std::string, std::string>> replacements = {
@@ -201,6 +208,15 @@ std::string default_controller_with(const std::string& file_name, const std::str
     if (at != std::string::npos) text.replace(at, from.size(), to);
   }
   std::ofstream(file) << text;
+  return file;
+}
+
+/// default_controller_with(file_name, observer, more) declaring the gears of
+/// config/plants/with_drives.yaml in its drive model (path_controller.hpp, gear twist).
+std::string geared_controller_with(const std::string& file_name, const std::string& observer,
+                                   const std::vector<std::pair<std::string, std::string>>& more) {
+  const std::string file = default_controller_with(file_name, observer, more);
+  std::ofstream(file, std::ios::app) << "drive_model: {gear_stiffness: 3.0e5}\n";
   return file;
 }
 
@@ -250,6 +266,20 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   const DwellRun clean_off =
       dwell_run("drives_clean_off", without_observer(), drives_plant("clean", false));
   const DwellRun noisy = dwell_run("drives_noisy", with, drives_plant("noisy", true));
+  const std::string geared =
+      geared_controller_with("geared", "{enabled: true, gain: 1.0, acceleration_trend: true}", {});
+  const DwellRun geared_clean =
+      dwell_run("drives_geared_clean", geared, drives_plant("clean", false));
+  const DwellRun geared_noisy =
+      dwell_run("drives_geared_noisy", geared, drives_plant("noisy", true));
+  record("drives_geared_clean", geared_clean);
+  record("drives_geared_noisy", geared_noisy);
+  RecordProperty("drives_geared_clean_estimate_error_um",
+                 std::to_string(geared_clean.result.summary.max_estimate_error_m * 1e6));
+  RecordProperty("drives_geared_noisy_estimate_error_um",
+                 std::to_string(geared_noisy.result.summary.max_estimate_error_m * 1e6));
+  RecordProperty("drives_geared_noisy_limit_hits",
+                 std::to_string(geared_noisy.result.summary.limit_hit_samples));
   record("drives_clean", clean);
   record("drives_clean_observer_off", clean_off);
   record("drives_encoders", noisy);
@@ -271,6 +301,20 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
             2.0 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(noisy.result.summary.limit_hit_samples, 0);
   EXPECT_TRUE(noisy.result.summary.passed) << noisy.result.summary.verdict;
+  // The controller declaring its gears (drive_model.gear_stiffness, the plant's 3e5 N m/rad)
+  // reads the joint side, q1_encoder - tau / k. Measured: estimate error 0.76 um (9.25 um
+  // without), tracking 8.38 um (13.7 um); what is left is the Coulomb friction's sign change
+  // where a drive reverses (the largest errors at the path's rests and reversals), which the
+  // deadbeat estimate follows a sample late. With the encoders: estimate 2.80 um (10.9 um),
+  // tracking 21.3 um (21.0 um), no limit hit.
+  EXPECT_LE(geared_clean.result.summary.max_estimate_error_m,
+            0.12 * clean.result.summary.max_estimate_error_m);
+  EXPECT_LE(geared_clean.result.summary.max_tracking_error_m,
+            0.7 * clean.result.summary.max_tracking_error_m);
+  EXPECT_TRUE(geared_clean.result.summary.passed) << geared_clean.result.summary.verdict;
+  EXPECT_LE(geared_noisy.result.summary.max_estimate_error_m,
+            0.4 * noisy.result.summary.max_estimate_error_m);
+  EXPECT_EQ(geared_noisy.result.summary.limit_hit_samples, 0);
 }
 
 /// The default controller with antibacklash (tau_min 0.5 N m, alternating signs) and the

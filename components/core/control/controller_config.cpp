@@ -1,5 +1,7 @@
 #include "control/controller_config.hpp"
 
+#include <cmath>
+
 #include "config/config_node.hpp"
 
 namespace pgpc {
@@ -103,6 +105,15 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
     o.finish();
   }
   g.finish();
+
+  // The controller's drive model (path_controller.hpp, gear twist): what the controller assumes
+  // of its own gears, declared here (their datasheet), never read from the plant.
+  if (root.has("drive_model")) {
+    const ConfigNode dm = root.child("drive_model");
+    c.gpc.gear_stiffness = dm.positive("gear_stiffness");
+    if (!std::isfinite(c.gpc.gear_stiffness)) dm.fail("gear_stiffness", "must be finite");
+    dm.finish();
+  }
 
   const ConfigNode a = root.child("allocation");
   c.allocation.weighted = a.choice("method", {"min_norm", "weighted"}, "min_norm") == "weighted";

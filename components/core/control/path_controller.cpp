@@ -1,5 +1,6 @@
 #include "control/path_controller.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -56,13 +57,19 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
                          (settings_.law.lambda == 0.0 && settings_.law.smoothing == 0.0);
   resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0,
                     condensed);
+  if (!(settings_.gear_stiffness >= 0.0) || !std::isfinite(settings_.gear_stiffness)) {
+    throw std::invalid_argument("drive_model.gear_stiffness: must be finite and >= 0");
+  }
   observer_.configure(n, settings.observer, Ts);
-  if (settings_.observer.enabled && settings_.design == Design::kTwoStep) {
+  if ((settings_.observer.enabled || settings_.gear_stiffness > 0.0) &&
+      settings_.design == Design::kTwoStep) {
     saturation_.configure(model, AllocationSettings{}, Ts);
   }
   no_preference_.setZero(model.arm_count());
   saturated_.torque.setZero(model.arm_count());
   u_produced_.setZero(nu);
+  twist_.setZero(model.arm_count());
+  q1_joint_.setZero(model.arm_count());
   B_F_.setZero(2 * n, n);
   pinv_RtT_.setZero(nu, n);
   X_.setZero(2 * n);
@@ -79,6 +86,7 @@ void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
   estimator_.reset(x0);
   observer_.reset();
   u_prev_.setZero();
+  twist_.setZero();
   // The robot rests before the start: the plan's velocity and acceleration were zero.
   planned_velocity_.setZero();
   planned_acceleration_.setZero();
@@ -113,7 +121,10 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
     return out.status = ControllerStatus::kBadInput;
   }
   planned_acceleration_change(wv);
-  if (estimator_.update(q1, dq1) != EstimateStatus::kOk) {
+  // The joint side of the gears: the encoders' reading less the twist of the held torque.
+  q1_joint_ = q1;
+  if (settings_.gear_stiffness > 0.0) q1_joint_ -= twist_;
+  if (estimator_.update(q1_joint_, dq1) != EstimateStatus::kOk) {
     observer_.forget();
     return out.status = ControllerStatus::kEstimateFailed;
   }
@@ -147,18 +158,28 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   }
   out.u = u_all_.head(nu);
   u_prev_ = out.u;
-  if (observer_.enabled()) {
-    // Anti-windup: the force the drives can produce (the allocator scales u by the same alpha).
-    u_produced_ = out.u;
-    if (linearizer_.design() == Design::kTwoStep &&
-        saturation_.allocate(linearizer_.terms().RtT, out.u, no_preference_, saturated_) ==
-            AllocationStatus::kLimitHit) {
-      u_produced_ *= saturated_.fm_scale;
+  if (observer_.enabled() || settings_.gear_stiffness > 0.0) produced_input(out.u);
+  if (observer_.enabled()) observer_.remember(discrete_, B_F_, X_, u_produced_);
+  if (settings_.gear_stiffness > 0.0) {
+    // tau(k) / k for the next reading: the drive torques of the input just computed.
+    if (linearizer_.design() == Design::kTwoStep) {
+      twist_ = saturated_.torque / settings_.gear_stiffness;
+    } else {
+      twist_ = u_produced_ / settings_.gear_stiffness;
     }
-    observer_.remember(discrete_, B_F_, X_, u_produced_);
   }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
+}
+
+void PathController::produced_input(const InputVector& u) noexcept {
+  // Anti-windup: the force the drives can produce (the allocator scales u by the same alpha).
+  u_produced_ = u;
+  if (linearizer_.design() != Design::kTwoStep) return;
+  if (saturation_.allocate(linearizer_.terms().RtT, u, no_preference_, saturated_) ==
+      AllocationStatus::kLimitHit) {
+    u_produced_ *= saturated_.fm_scale;
+  }
 }
 
 void PathController::disturbance_input_matrix() noexcept {

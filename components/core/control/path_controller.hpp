@@ -14,6 +14,20 @@
 // observer read the shortfall as a disturbance, add it to the next u, and wind up without bound
 // (the with_drives plant with backlash: FM of 9e3 N, a following-error fault).
 //
+// Gear twist (ControllerSettings::gear_stiffness k > 0): the encoders read the motor, whose
+// angle at the joint is q1 + tau_g / k on a two-mass gear (tau_g the torque the gear carries).
+// Invisible to any estimate from those encoders alone, the twist is known to the controller
+// from its own input: over the sample that ended the drives applied tau(k-1) (held), and in the
+// quasi-static gear tau_g = tau(k-1) (the rotor's inertia and friction take a few per cent of
+// it, the gear's resonance, far above the band, rings out within the sample). So the estimator
+// reads
+//   q1(k) = q1_encoder(k) - tau(k-1) / k,
+// tau(k-1) the drive torques the controller's input gives: the direct design's u itself; in the
+// two-step design the minimum-norm allocation of alpha u(k-1) (17), the torque limits applied.
+// An antibacklash preload lies in the null space of R^T T and twists the drives in a direction
+// the least-squares pose of (4) does not see, so it needs no term. Measured on the laboratory
+// robot (with_drives, no backlash, exact encoders, k = 3e5 N m/rad): README's offset-free table.
+//
 // Two criteria (ControllerSettings::criterion):
 //   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
 //   kTracking  the default: (9) plus the planned velocities at the samples, weight
@@ -45,6 +59,10 @@ struct ControllerSettings {
   Criterion criterion = Criterion::kPaper;
   double velocity_samples = 0.2;  ///< tracking: q_v = (velocity_samples Ts)^2
   ObserverSettings observer{false};
+  /// The controller's drive model: the gears' torsional stiffness k at the joint [N m/rad]
+  /// (0: rigid gears). With k > 0 the drive angles are corrected for the gears' static twist,
+  /// q1 = q1_encoder - tau(k-1) / k (the encoders read the motor side), below.
+  double gear_stiffness = 0.0;
   double fd_step = 1e-6;             ///< step of the central-difference check (tests only)
   double estimate_tolerance = 1e-3;  ///< FK residual bound [m]
 };
@@ -110,6 +128,8 @@ class PathController {
 
  private:
   void disturbance_input_matrix() noexcept;  ///< B_F_ at the last linearisation
+  /// alpha u(k) into u_produced_ (and its drive torques into saturated_, two-step design).
+  void produced_input(const InputVector& u) noexcept;
   /// a(k) - a(k-1) of the plan into acceleration_change_ (observer.acceleration_trend).
   void planned_acceleration_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
 
@@ -124,6 +144,8 @@ class PathController {
   AllocationResult saturated_;
   DriveVector no_preference_;  ///< zero: the minimum-norm preference of saturation_
   InputVector u_produced_;     ///< alpha u(k)
+  DriveVector twist_;          ///< tau(k-1) / k [rad] at the joints (gear_stiffness)
+  DriveVector q1_joint_;       ///< q1_encoder(k) - twist_ [rad]
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof> B_F_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxInput, kMaxDof> pinv_RtT_;
   Prediction prediction_;

@@ -163,6 +163,15 @@ case("controller_observer_trend_with_kalman_form",
 case("controller_observer_trend_memory_without_trend",
      *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {trend_memory: 2.0}")),
      "controller.yaml", "trend_memory", "")
+case("controller_drive_model_negative_gear_stiffness",
+     *C(CONTROLLER + "drive_model: {gear_stiffness: -3.0e5}\n"),
+     "controller.yaml", "gear_stiffness", "must be > 0")
+case("controller_drive_model_infinite_gear_stiffness",
+     *C(CONTROLLER + "drive_model: {gear_stiffness: .inf}\n"),
+     "controller.yaml", "gear_stiffness", "finite")
+case("controller_drive_model_unknown_key",
+     *C(CONTROLLER + "drive_model: {gear_stiffness: 3.0e5, stiffness: 1.0}\n"),
+     "controller.yaml", "stiffness", "")
 
 # --- the trajectory file ----------------------------------------------------------------------
 T = lambda text: ({"trajectory.yaml": text}, deploy_text(trajectory="trajectory.yaml"))
