@@ -211,12 +211,15 @@ std::string default_controller_with(const std::string& file_name, const std::str
   return file;
 }
 
-/// default_controller_with(file_name, observer, more) declaring the gears of
-/// config/plants/with_drives.yaml in its drive model (path_controller.hpp, gear twist).
+/// default_controller_with(file_name, observer, more) declaring the gears and the friction of
+/// config/plants/with_drives.yaml in its drive model (path_controller.hpp: gear twist, drive
+/// friction).
 std::string geared_controller_with(const std::string& file_name, const std::string& observer,
                                    const std::vector<std::pair<std::string, std::string>>& more) {
   const std::string file = default_controller_with(file_name, observer, more);
-  std::ofstream(file, std::ios::app) << "drive_model: {gear_stiffness: 3.0e5}\n";
+  std::ofstream(file, std::ios::app)
+      << "drive_model: {gear_stiffness: 3.0e5, viscous_friction: 0.02, coulomb_friction: 0.3, "
+         "coulomb_velocity: 1.0e-2}\n";
   return file;
 }
 
@@ -301,16 +304,17 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
             2.0 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(noisy.result.summary.limit_hit_samples, 0);
   EXPECT_TRUE(noisy.result.summary.passed) << noisy.result.summary.verdict;
-  // The controller declaring its gears (drive_model.gear_stiffness, the plant's 3e5 N m/rad)
-  // reads the joint side, q1_encoder - tau / k. Measured: estimate error 0.76 um (9.25 um
-  // without), tracking 8.38 um (13.7 um); what is left is the Coulomb friction's sign change
-  // where a drive reverses (the largest errors at the path's rests and reversals), which the
-  // deadbeat estimate follows a sample late. With the encoders: estimate 2.80 um (10.9 um),
-  // tracking 21.3 um (21.0 um), no limit hit.
+  // The controller declaring its drives (drive_model: the gears' 3e5 N m/rad and the friction
+  // of config/plants/with_drives.yaml) reads the joint side, q1_encoder - tau / k, and predicts
+  // the friction's change at the plan's drive velocity. Measured: estimate error 0.76 um
+  // (9.25 um without), tracking 3.32 um (13.7 um; the gears alone 8.38 um); the largest errors
+  // are where a drive reverses, the Coulomb force's sign change a little off the plan's. With
+  // the encoders: estimate 2.82 um (10.9 um), tracking 22.5 um (21.0 um), no limit hit, still
+  // 920 sign changes at rest.
   EXPECT_LE(geared_clean.result.summary.max_estimate_error_m,
             0.12 * clean.result.summary.max_estimate_error_m);
   EXPECT_LE(geared_clean.result.summary.max_tracking_error_m,
-            0.7 * clean.result.summary.max_tracking_error_m);
+            0.3 * clean.result.summary.max_tracking_error_m);
   EXPECT_TRUE(geared_clean.result.summary.passed) << geared_clean.result.summary.verdict;
   EXPECT_LE(geared_noisy.result.summary.max_estimate_error_m,
             0.4 * noisy.result.summary.max_estimate_error_m);

@@ -106,12 +106,27 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
   }
   g.finish();
 
-  // The controller's drive model (path_controller.hpp, gear twist): what the controller assumes
-  // of its own gears, declared here (their datasheet), never read from the plant.
+  // The controller's drive model (path_controller.hpp: gear twist, drive friction): what the
+  // controller assumes of its own drives, declared here (their datasheet, an identification),
+  // never read from the plant.
   if (root.has("drive_model")) {
     const ConfigNode dm = root.child("drive_model");
-    c.gpc.gear_stiffness = dm.positive("gear_stiffness");
+    c.gpc.gear_stiffness = dm.non_negative("gear_stiffness", 0.0);
     if (!std::isfinite(c.gpc.gear_stiffness)) dm.fail("gear_stiffness", "must be finite");
+    c.gpc.viscous_friction = dm.non_negative("viscous_friction", 0.0);
+    c.gpc.coulomb_friction = dm.non_negative("coulomb_friction", 0.0);
+    if (!std::isfinite(c.gpc.viscous_friction)) dm.fail("viscous_friction", "must be finite");
+    if (!std::isfinite(c.gpc.coulomb_friction)) dm.fail("coulomb_friction", "must be finite");
+    if (c.gpc.coulomb_friction > 0.0) {
+      c.gpc.coulomb_velocity = dm.positive("coulomb_velocity");
+      if (!std::isfinite(c.gpc.coulomb_velocity)) dm.fail("coulomb_velocity", "must be finite");
+    } else if (dm.has("coulomb_velocity")) {
+      dm.fail("coulomb_velocity", "only used with coulomb_friction > 0");
+    }
+    if (c.gpc.models_friction() && !(tracking && c.gpc.observer.enabled)) {
+      dm.fail(c.gpc.coulomb_friction > 0.0 ? "coulomb_friction" : "viscous_friction",
+              "needs criterion: tracking and the observer (it corrects d^)");
+    }
     dm.finish();
   }
 

@@ -89,6 +89,7 @@ void DisturbanceObserver::configure(int dof, const ObserverSettings& settings, d
   d_used_.setZero(n_);
   acceleration_change_.setZero(n_);
   change_.setZero(n_);
+  known_change_.setZero(n_);
   theta_.setZero(n_, n_);
   S_aa_.setZero(n_, n_);
   S_da_.setZero(n_, n_);
@@ -102,6 +103,7 @@ void DisturbanceObserver::reset() noexcept {
   d_.setZero();
   d_used_.setZero();
   acceleration_change_.setZero();
+  known_change_.setZero();
   theta_.setZero();
   S_aa_.setZero();
   S_da_.setZero();
@@ -109,8 +111,14 @@ void DisturbanceObserver::reset() noexcept {
 }
 
 const PoseVector& DisturbanceObserver::extrapolate(
-    const Eigen::Ref<const Eigen::VectorXd>& acceleration_change) noexcept {
+    const Eigen::Ref<const Eigen::VectorXd>& acceleration_change,
+    const Eigen::Ref<const Eigen::VectorXd>& known_change) noexcept {
   d_used_ = d_;
+  known_change_.setZero();
+  if (s_.enabled && known_change.size() == n_ && known_change.allFinite()) {
+    known_change_ = known_change;
+    d_used_ += known_change_;
+  }
   acceleration_change_.setZero();
   if (!s_.enabled || !s_.acceleration_trend || !acceleration_change.allFinite()) return d_used_;
   acceleration_change_ = acceleration_change;
@@ -180,6 +188,7 @@ void DisturbanceObserver::fit_trend() noexcept {
   S_aa_ *= beta_;
   S_aa_.noalias() += acceleration_change_ * acceleration_change_.transpose();
   S_da_ *= beta_;
+  change_ -= known_change_;  // the trend fits what the controller does not model
   S_da_.noalias() += change_ * acceleration_change_.transpose();
   regularised_ = S_aa_;
   regularised_.diagonal().array() += s_.trend_regularisation;

@@ -131,7 +131,14 @@ class DisturbanceObserver {
   /// m/s^2, rad/s^2] (zero without acceleration_trend: d_p = d^). Call after update(); the
   /// next update() compares the plant with the prediction made with d_p.
   const PoseVector& extrapolate(
-      const Eigen::Ref<const Eigen::VectorXd>& acceleration_change) noexcept;
+      const Eigen::Ref<const Eigen::VectorXd>& acceleration_change) noexcept {
+    return extrapolate(acceleration_change, PoseVector());
+  }
+  /// known_change: the change of a force the controller models itself over the same step (the
+  /// drive model's friction at the plan's velocity) [N, N, N m], added to d_p and kept out of
+  /// the trend's fit.
+  const PoseVector& extrapolate(const Eigen::Ref<const Eigen::VectorXd>& acceleration_change,
+                                const Eigen::Ref<const Eigen::VectorXd>& known_change) noexcept;
 
   bool enabled() const { return s_.enabled; }
   /// d^ [N, N, N m]: the generalized force the model lacks, as the plant showed it.
@@ -164,7 +171,8 @@ class DisturbanceObserver {
   Eigen::HouseholderQR<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof>>
       qr_;
   PoseVector d_, delta_, delta_a_;
-  PoseVector d_used_, acceleration_change_, change_;  ///< d_p, a(k) - a(k-1), d^(k+1) - d^(k)
+  PoseVector d_used_, acceleration_change_, change_,
+      known_change_;  ///< d_p, a(k) - a(k-1), d^(k+1) - d^(k)
   PoseMatrix theta_, S_aa_, S_da_, regularised_;
   Eigen::LLT<PoseMatrix> llt_;
   double beta_ = 0.0;

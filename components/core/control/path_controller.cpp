@@ -57,6 +57,15 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
                          (settings_.law.lambda == 0.0 && settings_.law.smoothing == 0.0);
   resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0,
                     condensed);
+  if (!(settings_.viscous_friction >= 0.0) || !(settings_.coulomb_friction >= 0.0) ||
+      (settings_.coulomb_friction > 0.0 && !(settings_.coulomb_velocity > 0.0))) {
+    throw std::invalid_argument(
+        "drive_model: friction must be >= 0, coulomb_velocity > 0 with coulomb_friction");
+  }
+  if (settings_.models_friction() &&
+      !(settings_.observer.enabled && settings_.criterion == Criterion::kTracking)) {
+    throw std::invalid_argument("drive_model: friction needs the observer and criterion: tracking");
+  }
   if (!(settings_.gear_stiffness >= 0.0) || !std::isfinite(settings_.gear_stiffness)) {
     throw std::invalid_argument("drive_model.gear_stiffness: must be finite and >= 0");
   }
@@ -80,6 +89,10 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   planned_velocity_.setZero(n);
   planned_acceleration_.setZero(n);
   acceleration_change_.setZero(n);
+  friction_force_.setZero(n);
+  friction_change_.setZero(n);
+  previous_plan_velocity_.setZero(n);
+  drive_velocity_.setZero(model.arm_count());
 }
 
 void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
@@ -91,6 +104,9 @@ void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
   planned_velocity_.setZero();
   planned_acceleration_.setZero();
   acceleration_change_.setZero();
+  friction_force_.setZero();
+  friction_change_.setZero();
+  previous_plan_velocity_.setZero();
 }
 
 void PathController::planned_acceleration_change(
@@ -146,7 +162,12 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   predicted_ = discrete_;
   if (observer_.enabled()) {
     disturbance_input_matrix();
-    out.disturbance = observer_.extrapolate(acceleration_change_);
+    if (settings_.models_friction()) {
+      friction_change(wv);
+      out.disturbance = observer_.extrapolate(acceleration_change_, friction_change_);
+    } else {
+      out.disturbance = observer_.extrapolate(acceleration_change_);
+    }
     predicted_.d.noalias() += B_F_ * out.disturbance;
   }
   predict(predicted_, X_, settings_.law.horizon, n, prediction_);
@@ -170,6 +191,25 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
+}
+
+void PathController::friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
+  const int n = model_->dof();
+  const ActuationMatrix& RtT = linearizer_.terms().RtT;  // R^T T = R_q1^T
+  // v = R_q1 (w'(k) + w'(k+1)) / 2 at the drives
+  drive_velocity_.noalias() = 0.5 * RtT.transpose() * (previous_plan_velocity_ + wv.head(n));
+  previous_plan_velocity_ = wv.head(n);
+  for (Eigen::Index i = 0; i < drive_velocity_.size(); ++i) {
+    const double v = drive_velocity_(i);
+    drive_velocity_(i) =
+        settings_.viscous_friction * v +
+        (settings_.coulomb_friction > 0.0
+             ? settings_.coulomb_friction * std::tanh(v / settings_.coulomb_velocity)
+             : 0.0);
+  }
+  friction_change_ = -friction_force_;
+  friction_force_.noalias() = -RtT * drive_velocity_;  // FM_f = -R^T T tau_f
+  friction_change_ += friction_force_;
 }
 
 void PathController::produced_input(const InputVector& u) noexcept {

@@ -28,6 +28,14 @@
 // the least-squares pose of (4) does not see, so it needs no term. Measured on the laboratory
 // robot (with_drives, no backlash, exact encoders, k = 3e5 N m/rad): README's offset-free table.
 //
+// Drive friction (ControllerSettings::coulomb_friction, viscous_friction > 0; needs the observer
+// and the tracking criterion): tau_f = b v + c tanh(v / v_eps) at each drive, at the plan's
+// drive velocity over the coming sample, v = R_q1 (w'(k) + w'(k+1)) / 2, as the generalized
+// force FM_f = -R^T T tau_f. d^ is the whole force of the sample that ended, so the observer's
+// prediction adds the change FM_f(k) - FM_f(k-1) (extrapolate's known change): where a drive
+// reverses, the Coulomb force changes sign within a sample, which d^ alone follows a sample
+// late; at rest the plan's v = 0 takes the Coulomb force of the motion out of d^.
+//
 // Two criteria (ControllerSettings::criterion):
 //   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
 //   kTracking  the default: (9) plus the planned velocities at the samples, weight
@@ -59,6 +67,12 @@ struct ControllerSettings {
   Criterion criterion = Criterion::kPaper;
   double velocity_samples = 0.2;  ///< tracking: q_v = (velocity_samples Ts)^2
   ObserverSettings observer{false};
+  /// The controller's drive model (config key drive_model), what it assumes of its own drives
+  /// at the joints; zero: none. Friction below.
+  double viscous_friction = 0.0;  ///< b [N m s/rad]
+  double coulomb_friction = 0.0;  ///< c [N m]
+  double coulomb_velocity = 0.0;  ///< v_eps [rad/s] of c tanh(v / v_eps)
+  bool models_friction() const { return viscous_friction > 0.0 || coulomb_friction > 0.0; }
   /// The controller's drive model: the gears' torsional stiffness k at the joint [N m/rad]
   /// (0: rigid gears). With k > 0 the drive angles are corrected for the gears' static twist,
   /// q1 = q1_encoder - tau(k-1) / k (the encoders read the motor side), below.
@@ -155,9 +169,15 @@ class PathController {
   InputVector u_before_;
   Eigen::VectorXd u_all_;
   double Ts_ = 0.0;
-  PoseVector planned_velocity_;      ///< v_ref(k) [m/s, m/s, rad/s]
-  PoseVector planned_acceleration_;  ///< a(k-1) [m/s^2, m/s^2, rad/s^2]
-  PoseVector acceleration_change_;   ///< a(k) - a(k-1)
+  PoseVector planned_velocity_;        ///< v_ref(k) [m/s, m/s, rad/s]
+  PoseVector planned_acceleration_;    ///< a(k-1) [m/s^2, m/s^2, rad/s^2]
+  PoseVector acceleration_change_;     ///< a(k) - a(k-1)
+  PoseVector friction_force_;          ///< FM_f of the plan's last sample [N, N, N m]
+  PoseVector friction_change_;         ///< FM_f(k) - FM_f(k-1)
+  PoseVector previous_plan_velocity_;  ///< w'(k) (the friction's)
+  DriveVector drive_velocity_;
+  /// FM_f(k) - FM_f(k-1) into friction_change_ (drive friction), after linearize().
+  void friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
 };
 
 }  // namespace pgpc

@@ -165,13 +165,20 @@ case("controller_observer_trend_memory_without_trend",
      "controller.yaml", "trend_memory", "")
 case("controller_drive_model_negative_gear_stiffness",
      *C(CONTROLLER + "drive_model: {gear_stiffness: -3.0e5}\n"),
-     "controller.yaml", "gear_stiffness", "must be > 0")
+     "controller.yaml", "gear_stiffness", "must be >= 0")
 case("controller_drive_model_infinite_gear_stiffness",
      *C(CONTROLLER + "drive_model: {gear_stiffness: .inf}\n"),
      "controller.yaml", "gear_stiffness", "finite")
 case("controller_drive_model_unknown_key",
      *C(CONTROLLER + "drive_model: {gear_stiffness: 3.0e5, stiffness: 1.0}\n"),
      "controller.yaml", "stiffness", "")
+case("controller_drive_model_coulomb_without_velocity",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking")
+        + "drive_model: {coulomb_friction: 0.3}\n"),
+     "controller.yaml", "coulomb_velocity", "")
+case("controller_drive_model_friction_without_observer",
+     *C(CONTROLLER + "drive_model: {viscous_friction: 0.02}\n"),
+     "controller.yaml", "viscous_friction", "observer")
 
 # --- the trajectory file ----------------------------------------------------------------------
 T = lambda text: ({"trajectory.yaml": text}, deploy_text(trajectory="trajectory.yaml"))
