@@ -275,6 +275,15 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
       dwell_run("drives_geared_clean", geared, drives_plant("clean", false));
   const DwellRun geared_noisy =
       dwell_run("drives_geared_noisy", geared, drives_plant("noisy", true));
+  // The same drive model with the Kalman form (the encoders' velocity noise declared).
+  const DwellRun geared_kalman = dwell_run(
+      "drives_geared_kalman",
+      geared_controller_with(
+          "geared_kalman", "{enabled: true, velocity_noise: 1.0e-3, disturbance_noise: 0.05}", {}),
+      drives_plant("noisy", true));
+  record("drives_geared_kalman", geared_kalman);
+  RecordProperty("drives_geared_kalman_estimate_error_um",
+                 std::to_string(geared_kalman.result.summary.max_estimate_error_m * 1e6));
   record("drives_geared_clean", geared_clean);
   record("drives_geared_noisy", geared_noisy);
   RecordProperty("drives_geared_clean_estimate_error_um",
@@ -319,6 +328,13 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   EXPECT_LE(geared_noisy.result.summary.max_estimate_error_m,
             0.4 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(geared_noisy.result.summary.limit_hit_samples, 0);
+  // Measured: 12.2 um against a 3.06 um estimate error (4.0x), no limit hit, 896 sign changes at
+  // rest: the filtered velocity halves the noise's share of the error in motion; the 2x
+  // and the rest are not met (README, offset-free action).
+  EXPECT_LE(geared_kalman.result.summary.max_tracking_error_m,
+            0.7 * geared_noisy.result.summary.max_tracking_error_m);
+  EXPECT_EQ(geared_kalman.result.summary.limit_hit_samples, 0);
+  EXPECT_TRUE(geared_kalman.result.summary.passed) << geared_kalman.result.summary.verdict;
 }
 
 /// The default controller with antibacklash (tau_min 0.5 N m, alternating signs) and the
