@@ -22,6 +22,16 @@
 #                        per sample [rad/s^2, std]; instead of gain and velocity_gain. Both or
 #                        neither. A geared robot with play: {velocity_noise: 1.0e-3,
 #                        disturbance_noise: 0.05} on the with_drives encoders (README, issue 10).
+#   drive_model (optional, none here: the ideal plant's rigid drives): what the controller
+#     assumes of its own drives at the joints, from their datasheet, never from the plant
+#     (components/core/control/path_controller.hpp):
+#       gear_stiffness   k [N m/rad]: the drive angles are read as q1_encoder - tau(k-1) / k
+#                        (the gear's static twist, invisible to motor-side encoders)
+#       viscous_friction, coulomb_friction, coulomb_velocity  b [N m s/rad], c [N m], v_eps
+#                        [rad/s] of tau_f = b v + c tanh(v / v_eps) at the plan's velocity: the
+#                        observer predicts its change (needs the observer and tracking).
+#     The with_drives plant's drives: {gear_stiffness: 3.0e5, viscous_friction: 0.02,
+#     coulomb_friction: 0.3, coulomb_velocity: 1.0e-2} (README, issue 10).
 # config/controllers/fig*.yaml keep `criterion: paper` for the reproduction of Figs. 3-5.
 name: default
 gpc:

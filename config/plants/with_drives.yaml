@@ -19,6 +19,14 @@
 #   - Friction scaled to the torques (0.3 N m Coulomb, 2.5 % of the torque limit), so the
 #     antibacklash preload (config/controllers/fig5.yaml, tau_min 0.5 N m) exceeds it.
 #   - A 17-bit motor encoder (the 12-bit one of the small profile reads 38 um at the elbow).
+#   - Not retuned for issue 10 (2026-12-22): the gear's static twist under the path's 6 N m,
+#     tau / k = 2e-5 rad, 10 um at the end of a 0.5 m link, is what the motor-side encoders
+#     cannot see (the 9.25 um estimate error without backlash and encoder effects). A stiffer
+#     gear would hide it, but 3e5 N m/rad is already at the stiff end for this torque class
+#     (a 12 N m precision gear, harmonic or planetary, is rather of the order of 1e4-1e5 N m/rad;
+#     softer gears break the rigid-body controller, above). The controller compensates the twist
+#     instead, from its own torque and the stiffness it declares (a controller's drive_model;
+#     components/core/control/path_controller.hpp).
 profile: with_drives
 # RK4 sub-steps per sample Ts. The rotor J ratio^2 = 5.6e-3 kg m^2 on the gear spring rings at
 # sqrt(k (1 + J/M_a) / J) = 7.4e3 1/s; RK4 is stable for |lambda| h <= 2.6, the plant rejects

@@ -70,6 +70,39 @@
 // filtered d^ lags the plant's changes, and the fit reads the lag as a trend (406 um, with_drives
 // without backlash).
 //
+// Known change (extrapolate's second argument): a force the controller models itself (the
+// drive model's friction at the plan's velocity, path_controller.hpp) enters d_p as its change
+// over the step, d_p = d^ + known change (+ the trend), and is kept out of the trend's fit.
+//
+// Tried for issue 10 and not kept (laboratory robot, default path with a 3 s dwell, lockstep;
+// README's offset-free table):
+// - The trend at every stage of the horizon (d at stage j from the plan's a(k+j), applied as a
+//   shift of the targets by the extra force's free response): the model error 2.60 um against
+//   2.58 um; the lambda = 1e-12 law's first move is set by its first stage.
+// - The trend as an inertia correction of the model itself (F = d_c + Theta a with a the
+//   sample's own acceleration, solved in (6): A, B, c corrected by Theta (Ts I - B_F,v
+//   Theta)^-1), Theta fitted to the acceleration the plant showed: the start-up error goes
+//   (2.05 um, the largest then at the start of the arc, 0.81 s, a direction the fit had not seen;
+//   <= 1.21 um elsewhere), but that regressor carries the estimate's own errors: on the
+//   with_drives plant the friction's jumps correlate the two, Theta grows toward M and the
+//   corrected model toward singular (108 um, 385 um without the gear model). Fitted to the
+//   model's commanded acceleration instead: 92 um on the model error (the fit feeds on its own
+//   prediction).
+// - Regressing on the commanded acceleration with the planned one as the extrapolation:
+//   2.06 um at start-up, 4.05 um at 0.82 s (the two disagree where the plan turns).
+// - A rest filter (while the plan rests, X^ = X_pred + g e and d^ += g delta, g = max(1/n,
+//   g_min), the least-squares mean of a point at rest): the rest sign changes of the with_drives
+//   encoders fall (922 -> 257 at g_min = 0.02, 98 at 0.005) but the robot drifts at rest (49.7,
+//   59.1 um): the rigid model has no friction at rest (the drives' tanh law is a damper of
+//   c / v_eps = 30 N m s/rad there), so the filtered state follows a prediction the robot does
+//   not; with the drive model's friction declared too: 41.8 um, 264 changes.
+// - A rest band (the plan's pose as the state while the estimate lies within a band of it):
+//   the first sample out of the band is answered at full gain (torque kicks of 2.4 N m; 45 um
+//   at a 3 um band, 101 um at 5 um); and more smoothing at rest (du weight 1e-8 .. 1e-5): the
+//   rest sign changes fall (922 -> 493 at 1e-6) and go only at 1e-5, where the runs fault (a
+//   frozen encoder at 1e-6 and 1e-5: the drives stop in their friction while the model
+//   predicts motion; 866 um): the deadbeat d^ keeps answering the noise, the law no longer.
+//
 // Ports: in X^(k), the model and input of sample k-1, a(k) - a(k-1); out d^ and d_p [N, N, N m]
 // (n), the filtered X^.
 // configure() allocates; update() is noexcept and allocates nothing.
