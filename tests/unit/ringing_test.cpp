@@ -314,21 +314,21 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   EXPECT_EQ(noisy.result.summary.limit_hit_samples, 0);
   EXPECT_TRUE(noisy.result.summary.passed) << noisy.result.summary.verdict;
   // The controller declaring its drives (drive_model: the gears' 3e5 N m/rad and the friction
-  // of config/plants/with_drives.yaml) reads the joint side, q1_encoder - tau / k, and predicts
-  // the friction's change at the plan's drive velocity. Measured: estimate error 0.76 um
-  // (9.25 um without), tracking 3.32 um (13.7 um; the gears alone 8.38 um); the largest errors
-  // are where a drive reverses, the Coulomb force's sign change a little off the plan's. With
-  // the encoders: estimate 2.82 um (10.9 um), tracking 22.5 um (21.0 um), no limit hit, still
-  // 920 sign changes at rest.
+  // of config/plants/with_drives.yaml) reads the joint side, q1_encoder - (tau - tau_f) / k, and
+  // predicts the friction's change at the plan's drive velocity. Measured: estimate error
+  // 0.44 um (9.25 um without; the gears alone 0.76 um), tracking 3.03 um (13.7 um; the gears
+  // alone 8.38 um); the largest errors are where a drive reverses. The 1.5x of the ideal
+  // plant (0.93 um) is not met. With the encoders: estimate 2.71 um (10.9 um), tracking 22.1 um
+  // (21.0 um), no limit hit, 926 sign changes at rest.
   EXPECT_LE(geared_clean.result.summary.max_estimate_error_m,
-            0.12 * clean.result.summary.max_estimate_error_m);
+            0.07 * clean.result.summary.max_estimate_error_m);
   EXPECT_LE(geared_clean.result.summary.max_tracking_error_m,
-            0.3 * clean.result.summary.max_tracking_error_m);
+            0.25 * clean.result.summary.max_tracking_error_m);
   EXPECT_TRUE(geared_clean.result.summary.passed) << geared_clean.result.summary.verdict;
   EXPECT_LE(geared_noisy.result.summary.max_estimate_error_m,
             0.4 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(geared_noisy.result.summary.limit_hit_samples, 0);
-  // Measured: 12.2 um against a 3.06 um estimate error (4.0x), no limit hit, 896 sign changes at
+  // Measured: 12.4 um against a 2.61 um estimate error (4.7x), no limit hit, 886 sign changes at
   // rest: the filtered velocity halves the noise's share of the error in motion; the 2x
   // and the rest are not met (README, offset-free action).
   EXPECT_LE(geared_kalman.result.summary.max_tracking_error_m,

@@ -93,6 +93,7 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   friction_change_.setZero(n);
   previous_plan_velocity_.setZero(n);
   drive_velocity_.setZero(model.arm_count());
+  drive_velocity_next_.setZero(model.arm_count());
 }
 
 void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
@@ -184,28 +185,51 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   if (settings_.gear_stiffness > 0.0) {
     // tau(k) / k for the next reading: the drive torques of the input just computed.
     if (linearizer_.design() == Design::kTwoStep) {
-      twist_ = saturated_.torque / settings_.gear_stiffness;
+      twist_ = saturated_.torque;
     } else {
-      twist_ = u_produced_ / settings_.gear_stiffness;
+      twist_ = u_produced_;
     }
+    // The gear carries the drive torque less the motor's friction (drive_velocity_ holds the
+    // sample's mean tau_f after friction_change()).
+    if (settings_.models_friction()) twist_ -= drive_velocity_;
+    twist_ /= settings_.gear_stiffness;
   }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
 }
 
+namespace {
+
+/// ln cosh(x), without overflow: |x| + ln(1 + e^(-2|x|)) - ln 2.
+double log_cosh(double x) noexcept {
+  const double a = std::abs(x);
+  return a + std::log1p(std::exp(-2.0 * a)) - std::log(2.0);
+}
+
+}  // namespace
+
 void PathController::friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
+  // The sample's mean of tau_f(v) over the plan's drive velocity, a ramp from v0 = R_q1 w'(k) to
+  // v1 = R_q1 w'(k+1) (the ZOH model's force is the sample's mean): b (v0 + v1) / 2 and
+  //   c v_eps (ln cosh(v1 / v_eps) - ln cosh(v0 / v_eps)) / (v1 - v0),
+  // c tanh(v / v_eps) itself where v1 and v0 agree to 1e-6 v_eps. A drive reverses within a
+  // sample (the tanh's width 2 v_eps passes in a few ms), so the mean is not tanh of the mean.
   const int n = model_->dof();
   const ActuationMatrix& RtT = linearizer_.terms().RtT;  // R^T T = R_q1^T
-  // v = R_q1 (w'(k) + w'(k+1)) / 2 at the drives
-  drive_velocity_.noalias() = 0.5 * RtT.transpose() * (previous_plan_velocity_ + wv.head(n));
+  const double b = settings_.viscous_friction, c = settings_.coulomb_friction;
+  const double v_eps = settings_.coulomb_velocity;
+  drive_velocity_.noalias() = RtT.transpose() * previous_plan_velocity_;  // v0
+  drive_velocity_next_.noalias() = RtT.transpose() * wv.head(n);          // v1
   previous_plan_velocity_ = wv.head(n);
   for (Eigen::Index i = 0; i < drive_velocity_.size(); ++i) {
-    const double v = drive_velocity_(i);
-    drive_velocity_(i) =
-        settings_.viscous_friction * v +
-        (settings_.coulomb_friction > 0.0
-             ? settings_.coulomb_friction * std::tanh(v / settings_.coulomb_velocity)
-             : 0.0);
+    const double v0 = drive_velocity_(i), v1 = drive_velocity_next_(i);
+    double coulomb = 0.0;
+    if (c > 0.0) {
+      coulomb = std::abs(v1 - v0) > 1e-6 * v_eps
+                    ? c * v_eps * (log_cosh(v1 / v_eps) - log_cosh(v0 / v_eps)) / (v1 - v0)
+                    : c * std::tanh(0.5 * (v0 + v1) / v_eps);
+    }
+    drive_velocity_(i) = 0.5 * b * (v0 + v1) + coulomb;  // the mean tau_f
   }
   friction_change_ = -friction_force_;
   friction_force_.noalias() = -RtT * drive_velocity_;  // FM_f = -R^T T tau_f

@@ -18,23 +18,26 @@
 // angle at the joint is q1 + tau_g / k on a two-mass gear (tau_g the torque the gear carries).
 // Invisible to any estimate from those encoders alone, the twist is known to the controller
 // from its own input: over the sample that ended the drives applied tau(k-1) (held), and in the
-// quasi-static gear tau_g = tau(k-1) (the rotor's inertia and friction take a few per cent of
-// it, the gear's resonance, far above the band, rings out within the sample). So the estimator
-// reads
-//   q1(k) = q1_encoder(k) - tau(k-1) / k,
+// quasi-static gear tau_g = tau(k-1) - tau_f (the motor's friction, when the drive model
+// declares it; the rotor's inertia takes a few per cent, and the gear's resonance, far above
+// the band, rings out within the sample). So the estimator reads
+//   q1(k) = q1_encoder(k) - (tau(k-1) - tau_f(k-1)) / k,
 // tau(k-1) the drive torques the controller's input gives: the direct design's u itself; in the
 // two-step design the minimum-norm allocation of alpha u(k-1) (17), the torque limits applied.
 // An antibacklash preload lies in the null space of R^T T and twists the drives in a direction
 // the least-squares pose of (4) does not see, so it needs no term. Measured on the laboratory
-// robot (with_drives, no backlash, exact encoders, k = 3e5 N m/rad): README's offset-free table.
+// robot (with_drives, no backlash, exact encoders, k = 3e5 N m/rad): the estimate error
+// 9.25 -> 0.76 um (0.44 um with the friction), README's offset-free table.
 //
 // Drive friction (ControllerSettings::coulomb_friction, viscous_friction > 0; needs the observer
-// and the tracking criterion): tau_f = b v + c tanh(v / v_eps) at each drive, at the plan's
-// drive velocity over the coming sample, v = R_q1 (w'(k) + w'(k+1)) / 2, as the generalized
-// force FM_f = -R^T T tau_f. d^ is the whole force of the sample that ended, so the observer's
-// prediction adds the change FM_f(k) - FM_f(k-1) (extrapolate's known change): where a drive
-// reverses, the Coulomb force changes sign within a sample, which d^ alone follows a sample
-// late; at rest the plan's v = 0 takes the Coulomb force of the motion out of d^.
+// and the tracking criterion): tau_f = b v + c tanh(v / v_eps) at each drive, over the plan's
+// drive velocity in the coming sample (a ramp from R_q1 w'(k) to R_q1 w'(k+1); the sample's mean,
+// friction_change()), as the generalized force FM_f = -R^T T tau_f. d^ is the whole force of
+// the sample that ended, so the observer's prediction adds the change FM_f(k) - FM_f(k-1)
+// (extrapolate's known change): where a drive reverses, the Coulomb force changes sign within a
+// sample, which d^ alone follows a sample late; at rest the plan's v = 0 takes the Coulomb
+// force of the motion out of d^. Measured (as above): tracking 8.38 um with the gears alone,
+// 3.32 um with tanh of the ramp's mean velocity, 3.03 um with the sample's mean.
 //
 // Two criteria (ControllerSettings::criterion):
 //   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
@@ -175,7 +178,7 @@ class PathController {
   PoseVector friction_force_;          ///< FM_f of the plan's last sample [N, N, N m]
   PoseVector friction_change_;         ///< FM_f(k) - FM_f(k-1)
   PoseVector previous_plan_velocity_;  ///< w'(k) (the friction's)
-  DriveVector drive_velocity_;
+  DriveVector drive_velocity_, drive_velocity_next_;  ///< the plan's at w'(k), w'(k+1) [rad/s]
   /// FM_f(k) - FM_f(k-1) into friction_change_ (drive friction), after linearize().
   void friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
 };
