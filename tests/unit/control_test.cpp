@@ -392,7 +392,8 @@ TEST(PathController, StepAllocatesNothing) {
   for (const Design design : {Design::kTwoStep, Design::kDirect}) {
     for (const Solver solver :
          {Solver::kClassical, Solver::kSquareRoot, Solver::kSquareRootDense}) {
-      for (const int variant : {0, 1, 2}) {  // paper; tracking with the trend; Kalman form
+      // paper; tracking with the trend; Kalman form; the trend with a drive model
+      for (const int variant : {0, 1, 2, 3}) {
         const Criterion criterion = variant == 0 ? Criterion::kPaper : Criterion::kTracking;
         ControllerSettings cs;
         cs.design = design;
@@ -400,7 +401,13 @@ TEST(PathController, StepAllocatesNothing) {
         cs.criterion = criterion;
         cs.law.smoothing = criterion == Criterion::kPaper ? 1e-6 : 0.0;
         cs.observer.enabled = criterion == Criterion::kTracking;
-        cs.observer.acceleration_trend = variant == 1;
+        cs.observer.acceleration_trend = variant == 1 || variant == 3;
+        if (variant == 3) {
+          cs.gear_stiffness = 3e5;
+          cs.viscous_friction = 0.02;
+          cs.coulomb_friction = 0.3;
+          cs.coulomb_velocity = 1e-2;
+        }
         if (variant == 2) {
           cs.observer.velocity_noise = 1e-3;
           cs.observer.disturbance_noise = 0.05;
@@ -424,6 +431,48 @@ TEST(PathController, StepAllocatesNothing) {
       }
     }
   }
+}
+
+TEST(PathController, TheDriveModelReadsTheJointSideOfTheGears) {
+  // A round trip: the geared controller reads encoders that carry the twist tau / k of its own
+  // torque (tau the minimum-norm allocation of its FM, computed here by the pseudo-inverse), the
+  // rigid one the joint angles; both must estimate the same pose.
+  const RobotModel model = load_shipped_robot("planar_4rrr");
+  ControllerSettings cs;
+  cs.criterion = Criterion::kTracking;
+  cs.observer.enabled = true;
+  ControllerSettings geared = cs;
+  geared.gear_stiffness = 3e5;
+  PathController rigid_controller, geared_controller;
+  rigid_controller.configure(model, cs, kTs);
+  geared_controller.configure(model, geared, kTs);
+  const Eigen::VectorXd x0 = test_pose(model, 0.0, 0.0, 0.0);
+  rigid_controller.reset(x0);
+  geared_controller.reset(x0);
+  Eigen::VectorXd s(model.coordinate_count());
+  ASSERT_TRUE(model.physical_coordinates(test_pose(model, 1e-4, -5e-5, 0.0), s));
+  const Eigen::VectorXd q1 = s.segment(3, 4), dq1 = Eigen::VectorXd::Zero(4);
+  const Eigen::VectorXd w = x0.replicate(cs.law.horizon, 1);
+  const Eigen::VectorXd wv = Eigen::VectorXd::Zero(w.size());
+  ControllerOutput rigid, geared_out;
+  ASSERT_TRUE(usable(rigid_controller.step(q1, dq1, w, wv, rigid)));
+  ASSERT_TRUE(usable(geared_controller.step(q1, dq1, w, wv, geared_out)));
+  ASSERT_EQ(rigid.u, geared_out.u);  // no torque before the first step: no twist
+  const Eigen::MatrixXd RtT = geared_controller.actuation();
+  const Eigen::VectorXd tau =
+      RtT.transpose() * (RtT * RtT.transpose()).ldlt().solve(Eigen::VectorXd(geared_out.u));
+  ASSERT_GT(tau.cwiseAbs().maxCoeff(), 1e-3);  // a twist worth reading: > 3e-9 rad
+  ASSERT_TRUE(usable(rigid_controller.step(q1, dq1, w, wv, rigid)));
+  ASSERT_TRUE(usable(geared_controller.step(q1 + tau / 3e5, dq1, w, wv, geared_out)));
+  EXPECT_LT((geared_out.pose - rigid.pose).cwiseAbs().maxCoeff(), 1e-12);
+  // Without the drive model the same encoders read a pose off by the twist.
+  PathController blind;
+  blind.configure(model, cs, kTs);
+  blind.reset(x0);
+  ControllerOutput blind_out;
+  ASSERT_TRUE(usable(blind.step(q1, dq1, w, wv, blind_out)));
+  ASSERT_TRUE(usable(blind.step(q1 + tau / 3e5, dq1, w, wv, blind_out)));
+  EXPECT_GT((blind_out.pose - rigid.pose).cwiseAbs().maxCoeff(), 1e-9);
 }
 
 TEST(PathController, NonFiniteMeasurementIsRejected) {
