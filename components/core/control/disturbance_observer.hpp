@@ -87,7 +87,9 @@
 //   with_drives plant the friction's jumps correlate the two, Theta grows toward M and the
 //   corrected model toward singular (108 um, 385 um without the gear model). Fitted to the
 //   model's commanded acceleration instead: 92 um on the model error (the fit feeds on its own
-//   prediction).
+//   prediction); by instrumental variables (the shown acceleration, the plan's change as the
+//   instrument, Theta = S_dz (S_xz + eps I)^-1): 311 um (S_xz, not symmetric, is near singular
+//   in the directions the plan hardly excites).
 // - Regressing on the commanded acceleration with the planned one as the extrapolation:
 //   2.06 um at start-up, 4.05 um at 0.82 s (the two disagree where the plan turns).
 // - A rest filter (while the plan rests, X^ = X_pred + g e and d^ += g delta, g = max(1/n,
