@@ -1,5 +1,6 @@
 #include "control/path_controller.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -56,13 +57,28 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
                          (settings_.law.lambda == 0.0 && settings_.law.smoothing == 0.0);
   resize_prediction(prediction_, settings.law.horizon, n, nu, settings_.law.velocity_weight > 0.0,
                     condensed);
+  if (!(settings_.viscous_friction >= 0.0) || !(settings_.coulomb_friction >= 0.0) ||
+      (settings_.coulomb_friction > 0.0 && !(settings_.coulomb_velocity > 0.0))) {
+    throw std::invalid_argument(
+        "drive_model: friction must be >= 0, coulomb_velocity > 0 with coulomb_friction");
+  }
+  if (settings_.models_friction() &&
+      !(settings_.observer.enabled && settings_.criterion == Criterion::kTracking)) {
+    throw std::invalid_argument("drive_model: friction needs the observer and criterion: tracking");
+  }
+  if (!(settings_.gear_stiffness >= 0.0) || !std::isfinite(settings_.gear_stiffness)) {
+    throw std::invalid_argument("drive_model.gear_stiffness: must be finite and >= 0");
+  }
   observer_.configure(n, settings.observer, Ts);
-  if (settings_.observer.enabled && settings_.design == Design::kTwoStep) {
+  if ((settings_.observer.enabled || settings_.gear_stiffness > 0.0) &&
+      settings_.design == Design::kTwoStep) {
     saturation_.configure(model, AllocationSettings{}, Ts);
   }
   no_preference_.setZero(model.arm_count());
   saturated_.torque.setZero(model.arm_count());
   u_produced_.setZero(nu);
+  twist_.setZero(model.arm_count());
+  q1_joint_.setZero(model.arm_count());
   B_F_.setZero(2 * n, n);
   pinv_RtT_.setZero(nu, n);
   X_.setZero(2 * n);
@@ -73,16 +89,25 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   planned_velocity_.setZero(n);
   planned_acceleration_.setZero(n);
   acceleration_change_.setZero(n);
+  friction_force_.setZero(n);
+  friction_change_.setZero(n);
+  previous_plan_velocity_.setZero(n);
+  drive_velocity_.setZero(model.arm_count());
+  drive_velocity_next_.setZero(model.arm_count());
 }
 
 void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
   estimator_.reset(x0);
   observer_.reset();
   u_prev_.setZero();
+  twist_.setZero();
   // The robot rests before the start: the plan's velocity and acceleration were zero.
   planned_velocity_.setZero();
   planned_acceleration_.setZero();
   acceleration_change_.setZero();
+  friction_force_.setZero();
+  friction_change_.setZero();
+  previous_plan_velocity_.setZero();
 }
 
 void PathController::planned_acceleration_change(
@@ -113,7 +138,10 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
     return out.status = ControllerStatus::kBadInput;
   }
   planned_acceleration_change(wv);
-  if (estimator_.update(q1, dq1) != EstimateStatus::kOk) {
+  // The joint side of the gears: the encoders' reading less the twist of the held torque.
+  q1_joint_ = q1;
+  if (settings_.gear_stiffness > 0.0) q1_joint_ -= twist_;
+  if (estimator_.update(q1_joint_, dq1) != EstimateStatus::kOk) {
     observer_.forget();
     return out.status = ControllerStatus::kEstimateFailed;
   }
@@ -135,7 +163,12 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   predicted_ = discrete_;
   if (observer_.enabled()) {
     disturbance_input_matrix();
-    out.disturbance = observer_.extrapolate(acceleration_change_);
+    if (settings_.models_friction()) {
+      friction_change(wv);
+      out.disturbance = observer_.extrapolate(acceleration_change_, friction_change_);
+    } else {
+      out.disturbance = observer_.extrapolate(acceleration_change_);
+    }
     predicted_.d.noalias() += B_F_ * out.disturbance;
   }
   predict(predicted_, X_, settings_.law.horizon, n, prediction_);
@@ -147,18 +180,70 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   }
   out.u = u_all_.head(nu);
   u_prev_ = out.u;
-  if (observer_.enabled()) {
-    // Anti-windup: the force the drives can produce (the allocator scales u by the same alpha).
-    u_produced_ = out.u;
-    if (linearizer_.design() == Design::kTwoStep &&
-        saturation_.allocate(linearizer_.terms().RtT, out.u, no_preference_, saturated_) ==
-            AllocationStatus::kLimitHit) {
-      u_produced_ *= saturated_.fm_scale;
+  if (observer_.enabled() || settings_.gear_stiffness > 0.0) produced_input(out.u);
+  if (observer_.enabled()) observer_.remember(discrete_, B_F_, X_, u_produced_);
+  if (settings_.gear_stiffness > 0.0) {
+    // tau(k) / k for the next reading: the drive torques of the input just computed.
+    if (linearizer_.design() == Design::kTwoStep) {
+      twist_ = saturated_.torque;
+    } else {
+      twist_ = u_produced_;
     }
-    observer_.remember(discrete_, B_F_, X_, u_produced_);
+    // The gear carries the drive torque less the motor's friction (drive_velocity_ holds the
+    // sample's mean tau_f after friction_change()).
+    if (settings_.models_friction()) twist_ -= drive_velocity_;
+    twist_ /= settings_.gear_stiffness;
   }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
+}
+
+namespace {
+
+/// ln cosh(x), without overflow: |x| + ln(1 + e^(-2|x|)) - ln 2.
+double log_cosh(double x) noexcept {
+  const double a = std::abs(x);
+  return a + std::log1p(std::exp(-2.0 * a)) - std::log(2.0);
+}
+
+}  // namespace
+
+void PathController::friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
+  // The sample's mean of tau_f(v) over the plan's drive velocity, a ramp from v0 = R_q1 w'(k) to
+  // v1 = R_q1 w'(k+1) (the ZOH model's force is the sample's mean): b (v0 + v1) / 2 and
+  //   c v_eps (ln cosh(v1 / v_eps) - ln cosh(v0 / v_eps)) / (v1 - v0),
+  // c tanh(v / v_eps) itself where v1 and v0 agree to 1e-6 v_eps. A drive reverses within a
+  // sample (the tanh's width 2 v_eps passes in a few ms), so the mean is not tanh of the mean.
+  const int n = model_->dof();
+  const ActuationMatrix& RtT = linearizer_.terms().RtT;  // R^T T = R_q1^T
+  const double b = settings_.viscous_friction, c = settings_.coulomb_friction;
+  const double v_eps = settings_.coulomb_velocity;
+  drive_velocity_.noalias() = RtT.transpose() * previous_plan_velocity_;  // v0
+  drive_velocity_next_.noalias() = RtT.transpose() * wv.head(n);          // v1
+  previous_plan_velocity_ = wv.head(n);
+  for (Eigen::Index i = 0; i < drive_velocity_.size(); ++i) {
+    const double v0 = drive_velocity_(i), v1 = drive_velocity_next_(i);
+    double coulomb = 0.0;
+    if (c > 0.0) {
+      coulomb = std::abs(v1 - v0) > 1e-6 * v_eps
+                    ? c * v_eps * (log_cosh(v1 / v_eps) - log_cosh(v0 / v_eps)) / (v1 - v0)
+                    : c * std::tanh(0.5 * (v0 + v1) / v_eps);
+    }
+    drive_velocity_(i) = 0.5 * b * (v0 + v1) + coulomb;  // the mean tau_f
+  }
+  friction_change_ = -friction_force_;
+  friction_force_.noalias() = -RtT * drive_velocity_;  // FM_f = -R^T T tau_f
+  friction_change_ += friction_force_;
+}
+
+void PathController::produced_input(const InputVector& u) noexcept {
+  // Anti-windup: the force the drives can produce (the allocator scales u by the same alpha).
+  u_produced_ = u;
+  if (linearizer_.design() != Design::kTwoStep) return;
+  if (saturation_.allocate(linearizer_.terms().RtT, u, no_preference_, saturated_) ==
+      AllocationStatus::kLimitHit) {
+    u_produced_ *= saturated_.fm_scale;
+  }
 }
 
 void PathController::disturbance_input_matrix() noexcept {
