@@ -266,8 +266,8 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
   // sharing is refused under protection, and then Fast DDS 2.9 sends every best-effort sample
   // over both transports (it selects a reader's SHM and UDP locators alike; probed: two SHM and
   // two UDP sends per DriveCommand with two readers), so every receiver decrypted it twice.
-  // Reliable samples went over SHM only, and lockstep runs as fast over UDP (deploy/README.md,
-  // "Transport").
+  // Reliable samples went over SHM only; lockstep showed no measurable difference over UDP
+  // (deploy/README.md, "Transport").
   if (options.transport == Transport::kShm && !options.security) {
     auto shm = std::make_shared<rtps::SharedMemTransportDescriptor>();
     // RTPSParticipantImpl's built-in SHM: twice the larger socket buffer (0: its 512 KiB

@@ -218,7 +218,12 @@ int run_recorder(node::Node& node) {
     if (drain_until == std::chrono::steady_clock::time_point{}) {
       drain_until = std::chrono::steady_clock::now() + kDrainGrace;
     }
-    if (table.complete(table.heard()) || std::chrono::steady_clock::now() >= drain_until) break;
+    // Every row up to the clock owner's count (its STOPPED can overtake the last best-effort
+    // states), or the grace runs out.
+    if (table.complete(std::max(table.heard(), node.clock_samples())) ||
+        std::chrono::steady_clock::now() >= drain_until) {
+      break;
+    }
   }
   done.store(true);
   for (std::thread& t : threads) t.join();

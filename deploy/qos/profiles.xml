@@ -200,8 +200,6 @@
         </resourceLimitsQos>
       </topic>
       <qos>
-        <!-- heartbeats only at heartbeatPeriod (QOS.md: no piggyback) -->
-        <disable_heartbeat_piggyback>true</disable_heartbeat_piggyback>
         <reliability>
           <kind>RELIABLE</kind>
           <max_blocking_time><sec>0</sec><nanosec>50000000</nanosec></max_blocking_time>

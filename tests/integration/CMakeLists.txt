@@ -31,7 +31,7 @@ gtest_discover_tests(pgpc_dds_tests
 # has its own temp dir; nothing a test starts outlives it (support/child_process.hpp).
 add_library(pgpc_process_test_support STATIC
   support/child_process.cpp support/run_files.cpp support/log_compare.cpp support/system_run.cpp
-  support/rtps_attack.cpp)
+  support/rtps_attack.cpp support/lockstep_check.cpp)
 # tests/support for rtps_builder.hpp (header only; not the malloc counter's library).
 target_include_directories(pgpc_process_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support
                            ${PROJECT_SOURCE_DIR}/tests/support)
@@ -84,7 +84,7 @@ add_executable(pgpc_process_tests
   loop_allocation_test.cpp)
 # Realtime runs: their timing depends on the CPU being free, so ctest runs them alone.
 add_executable(pgpc_realtime_tests realtime_test.cpp controller_kill_test.cpp durability_test.cpp
-  rtps_attack_realtime_test.cpp)
+  rtps_attack_realtime_test.cpp lockstep_fifo_test.cpp)
 foreach(target pgpc_process_tests pgpc_realtime_tests)
   target_link_libraries(${target} PRIVATE pgpc_process_test_support pgpc_dds GTest::gtest_main)
   target_compile_definitions(${target} PRIVATE

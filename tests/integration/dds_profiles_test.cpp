@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -170,16 +171,48 @@ TEST_F(ShippedProfiles, ReferenceKeepsAFewAndLockstepKeepsAll) {
 TEST_F(ShippedProfiles, ReliableLoopWritersSendHeartbeatsOnlyAtTheirPeriod) {
   // A heartbeat piggybacked on a DATA asks every reader for an ACKNACK at once: two more
   // messages per sample and reader, each protected under DDS Security (QOS.md).
+  for (const std::string topic : {"drive_state", "generalized_force", "drive_command"}) {
+    SCOPED_TRACE(topic);
+    EXPECT_TRUE(
+        writer_qos("pgpc_" + topic + "_writer").reliable_writer_qos().disable_heartbeat_piggyback);
+  }
   for (const std::string topic :
        {"reference", "drive_state", "generalized_force", "drive_command"}) {
-    for (const std::string mode : {"", "lockstep_"}) {
-      const std::string profile = "pgpc_" + topic + "_" + mode + "writer";
-      SCOPED_TRACE(profile);
-      EXPECT_TRUE(writer_qos(profile).reliable_writer_qos().disable_heartbeat_piggyback);
+    SCOPED_TRACE(topic);
+    EXPECT_TRUE(writer_qos("pgpc_" + topic + "_lockstep_writer")
+                    .reliable_writer_qos()
+                    .disable_heartbeat_piggyback);
+  }
+  // The realtime reference keeps it: at Ts = 1 ms a lost window is asked for with the next one,
+  // not at the 2 ms heartbeat; and the status, so a lost FAULT or STOPPED is asked for at once.
+  EXPECT_FALSE(
+      writer_qos("pgpc_reference_writer").reliable_writer_qos().disable_heartbeat_piggyback);
+  EXPECT_FALSE(writer_qos("pgpc_status_writer").reliable_writer_qos().disable_heartbeat_piggyback);
+}
+
+// The shipped governance (deploy/security/governance.xml.in, next to the QoS folder): the
+// payload is left to the submessage encryption, so that and every other level must stay ENCRYPT;
+// with the submessages only signed, the payloads would cross the wire readable.
+TEST(ShippedGovernance, EncryptsDiscoveryLivelinessRtpsMessagesAndSubmessages) {
+  const std::string qos = PGPC_QOS_FILE;
+  const std::string path = qos.substr(0, qos.rfind("/qos/")) + "/security/governance.xml.in";
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << "cannot read " << path;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* kind : {"discovery_protection_kind", "liveliness_protection_kind",
+                           "rtps_protection_kind", "metadata_protection_kind"}) {
+    SCOPED_TRACE(kind);
+    const std::string open = std::string("<") + kind + ">";
+    std::size_t at = text.find(open);
+    ASSERT_NE(at, std::string::npos);
+    for (; at != std::string::npos; at = text.find(open, at + 1)) {
+      EXPECT_EQ(text.compare(at + open.size(), 7, "ENCRYPT"), 0)
+          << text.substr(at, open.size() + 16);
     }
   }
-  // The status keeps its piggyback: a lost FAULT or STOPPED is asked for at once.
-  EXPECT_FALSE(writer_qos("pgpc_status_writer").reliable_writer_qos().disable_heartbeat_piggyback);
+  EXPECT_NE(text.find("<allow_unauthenticated_participants>false<"), std::string::npos);
+  EXPECT_NE(text.find("<enable_read_access_control>true<"), std::string::npos);
+  EXPECT_NE(text.find("<enable_write_access_control>true<"), std::string::npos);
 }
 
 TEST_F(ShippedProfiles, StatusIsTransientLocalSoALateLauncherSeesTheState) {

@@ -125,6 +125,9 @@ DeployConfig load_deploy_config(const std::string& file) {
     if (d.lockstep.priority < 0 || d.lockstep.priority > 98) {
       l.fail("priority", "must be in [1, 98] (SCHED_FIFO), or 0 for normal scheduling");
     }
+    if (d.lockstep.priority > 0 && d.timing != TimingMode::kLockstep) {
+      l.fail("priority", "applies to timing: lockstep only (realtime has realtime.priority)");
+    }
     l.finish();
   }
 

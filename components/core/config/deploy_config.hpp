@@ -66,7 +66,7 @@ struct RealtimeConfig {
 /// anything else) still holds. The run then takes most of the machine while it lasts (the
 /// kernel keeps 5 % for normal tasks), so it is a choice for a machine given to the runs.
 /// The recorder too: lockstep's KEEP_ALL flow control waits for it, and a normal-priority
-/// recorder behind SCHED_FIFO loop processes slowed the run to a third.
+/// recorder behind SCHED_FIFO loop processes slowed the run to 1.7-3.5x real time.
 struct LockstepConfig {
   int priority = 0;  ///< SCHED_FIFO priority 1..98; 0: normal scheduling
 };

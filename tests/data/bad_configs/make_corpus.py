@@ -87,6 +87,9 @@ case("deploy_realtime_priority_above_98", {}, D + "realtime: {priority: 99}\n",
      "deploy.yaml", "priority", "[1, 98]")
 case("deploy_lockstep_priority_negative", {}, D + "lockstep: {priority: -1}\n",
      "deploy.yaml", "priority", "[1, 98]")
+case("deploy_lockstep_priority_in_realtime", {},
+     replace(D, "timing: lockstep", "timing: realtime") + "lockstep: {priority: 40}\n",
+     "deploy.yaml", "priority", "timing: lockstep only")
 case("deploy_lockstep_unknown_key", {}, D + "lockstep: {nice: 5}\n",
      "deploy.yaml", "nice", "unknown")
 case("deploy_process_cpus_listed_twice", {},

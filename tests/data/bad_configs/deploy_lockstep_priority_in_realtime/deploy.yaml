@@ -1,0 +1,15 @@
+name: bad
+Ts: 0.01
+timing: realtime
+command_timeout: 0.05
+robot: ../../../../config/robots/planar_4rrr_small.yaml
+dds:
+  domain_id: 42
+  qos_profiles: ../../../../deploy/qos/profiles.xml
+  transport: shm
+processes:
+  trajectory_planner: {config: ../../../../config/trajectories/small_short.yaml}
+  gpc_controller:     {config: ../../../../config/controllers/fig3a.yaml}
+  drive_allocator:    {config: ../../../../config/controllers/fig3a.yaml}
+  plant:              {component: plant_simulator, config: ../../../../config/plants/ideal.yaml}
+lockstep: {priority: 40}
