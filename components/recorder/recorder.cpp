@@ -77,13 +77,13 @@ void say(const char* format, ...) {
 }
 
 /// Takes every sample of one topic into the table (when there is one) and into run.mcap (when
-/// it is recorded) until `done` (one thread per Reader). `in_callback`: taken in Fast DDS's
-/// receive thread (dds::Reader::set_on_data) as each sample arrives, not by this thread after a
-/// WaitSet wake-up: four fewer thread wake-ups per sample on a machine the loop shares (the loop
-/// topics in both timing modes; the status readers keep their thread).
+/// it is recorded) until `done` (one thread per Reader). A loop topic's dds::Reader is taken in
+/// Fast DDS's receive thread (dds::Reader::set_on_data) as each sample arrives, not by this
+/// thread after a WaitSet wake-up, in both timing modes: four fewer thread wake-ups per sample on
+/// a machine the loop shares (on 2 vCPUs the hand-offs made the recorder the busiest process of a
+/// 1 ms run). The status readers keep their thread.
 template <typename T, typename R = dds::Reader<T>>
-void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atomic<bool>& done,
-             bool in_callback = false) {
+void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atomic<bool>& done) {
   T sample = dds::make_sample<T>();
   const auto take_all = [&] {
     while (reader.take(sample) == dds::TakeResult::kSample) {
@@ -95,11 +95,9 @@ void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atom
     }
   };
   if constexpr (std::is_same_v<R, dds::Reader<T>>) {
-    if (in_callback) {
-      reader.set_on_data(take_all);
-      while (!done.load()) std::this_thread::sleep_for(kCallbackPoll);
-      reader.set_on_data({});
-    }
+    reader.set_on_data(take_all);
+    while (!done.load()) std::this_thread::sleep_for(kCallbackPoll);
+    reader.set_on_data({});
   }
   while (!done.load()) {
     if (reader.wait(node::kPoll) == dds::WaitResult::kStopped) {
@@ -172,16 +170,11 @@ int run_recorder(node::Node& node) {
   node.ready();
 
   std::atomic<bool> done{false};
-  // In realtime too: the recorder is off the loop's path but shares its CPUs (on 2 vCPUs the
-  // WaitSet hand-offs made it the busiest process of a 1 ms run).
-  const bool in_callback = true;
   std::thread threads[] = {
-      std::thread(
-          [&] { collect<ReferenceWindow>(references, &table, mcap.get(), done, in_callback); }),
-      std::thread([&] { collect<DriveState>(states, &table, mcap.get(), done, in_callback); }),
-      std::thread(
-          [&] { collect<GeneralizedForce>(forces, &table, mcap.get(), done, in_callback); }),
-      std::thread([&] { collect<DriveCommand>(commands, &table, mcap.get(), done, in_callback); }),
+      std::thread([&] { collect<ReferenceWindow>(references, &table, mcap.get(), done); }),
+      std::thread([&] { collect<DriveState>(states, &table, mcap.get(), done); }),
+      std::thread([&] { collect<GeneralizedForce>(forces, &table, mcap.get(), done); }),
+      std::thread([&] { collect<DriveCommand>(commands, &table, mcap.get(), done); }),
       std::thread([&] {
         collect<ComponentStatus, dds::StatusReaders>(statuses, nullptr, mcap.get(), done);
       })};
