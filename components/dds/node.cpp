@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "config/config_node.hpp"
+#include "dds/session_key_cache.hpp"
 #include "run/loop_pass.hpp"
 #include "run/realtime.hpp"
 
@@ -622,6 +623,15 @@ void Node::write_stats(int exit_code) const {
     out.add_json("rtps_datagrams", "{\"accepted\": " + count(rtps.accepted()) +
                                        ", \"dropped\": " + count(rtps.dropped()) +
                                        ", \"dropped_by_reason\": {" + by_reason + "}}");
+  }
+  if (deploy_.security.enabled) {
+    // DDS Security's session keys derived once per key (dds/session_key_cache.hpp).
+    const dds::SessionKeyCacheCounts keys = dds::session_key_cache_counts();
+    out.add_json("session_key_cache",
+                 std::string("{\"active\": ") + (keys.active ? "true" : "false") +
+                     ", \"hits\": " + count(keys.hits) + ", \"misses\": " + count(keys.misses) +
+                     ", \"evictions\": " + count(keys.evictions) +
+                     ", \"copied_inits\": " + count(keys.copied_inits) + "}");
   }
   out.write(path);
 }

@@ -29,6 +29,7 @@
 
 #include "dds/detail/participant_impl.hpp"
 #include "dds/log.hpp"
+#include "dds/session_key_cache.hpp"
 #include "dds/validating_transport.hpp"
 
 namespace pgpc::dds {
@@ -242,6 +243,12 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
     set("dds.sec.access.builtin.Access-Permissions.governance", file_uri(files.governance));
     set("dds.sec.access.builtin.Access-Permissions.permissions", file_uri(files.permissions));
     set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+    if (!session_key_cache_counts().active) {
+      log_warn(
+          "DDS Security: the session-key cache is off (PGPC_SESSION_KEY_CACHE=0, or this "
+          "executable does not export it): every protected message received derives its keys "
+          "again, about 5 us each (dds/session_key_cache.hpp)");
+    }
   }
 
   // The deployment's transport choice replaces whatever the profile says about transports.

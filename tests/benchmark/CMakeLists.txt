@@ -27,3 +27,10 @@ add_test(NAME UdpChain.RunsThreeProcessesAndWritesValidJson
                  ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(UdpChain.RunsThreeProcessesAndWritesValidJson PROPERTIES
                      LABELS benchmark TIMEOUT 60)
+
+# DDS Security's session-key derivation with and without the cache (dds/session_key_cache.hpp).
+find_package(OpenSSL REQUIRED)
+add_executable(dds_bench dds_bench.cpp)
+target_link_libraries(dds_bench PRIVATE pgpc_dds OpenSSL::Crypto benchmark::benchmark
+                      ${CMAKE_DL_LIBS})
+pgpc_warnings(dds_bench)

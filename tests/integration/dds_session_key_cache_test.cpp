@@ -1,0 +1,177 @@
+// DDS Security's session-key cache (dds/session_key_cache.hpp): the calls Fast DDS 2.9 makes to
+// derive a session key give OpenSSL's HMAC-SHA256 whether the key is cached or not, for every
+// key, past the cache's capacity, and from several threads; other uses of the two functions go
+// to OpenSSL. That libfastrtps binds to the cache in the real processes is checked by the
+// lockstep cases (support/lockstep_check.cpp: every process's session_key_cache.hits).
+
+#include "dds/session_key_cache.hpp"
+
+#include <gtest/gtest.h>
+#include <openssl/evp.h>
+#include <openssl/ec.h>
+#include <openssl/hmac.h>
+
+#include <array>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+namespace pgpc::dds {
+namespace {
+
+using Mac = std::array<unsigned char, 64>;
+
+// What AESGCMGMAC_Transform::compute_sessionkey does with OpenSSL (Fast DDS 2.9.1), with the
+// digest as a parameter; the MAC's length in *length.
+Mac fastdds_sequence(const std::vector<unsigned char>& key, const std::vector<unsigned char>& data,
+                     const EVP_MD* md = EVP_sha256(), std::size_t* length = nullptr) {
+  Mac mac{};
+  EVP_PKEY* pkey =
+      EVP_PKEY_new_mac_key(EVP_PKEY_HMAC, nullptr, key.data(), static_cast<int>(key.size()));
+  EXPECT_NE(pkey, nullptr);
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  EXPECT_EQ(EVP_DigestSignInit(ctx, nullptr, md, nullptr, pkey), 1);
+  EXPECT_EQ(EVP_DigestSignUpdate(ctx, data.data(), data.size()), 1);
+  std::size_t size = 0;
+  EXPECT_EQ(EVP_DigestSignFinal(ctx, nullptr, &size), 1);
+  EXPECT_LE(size, mac.size());
+  EXPECT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  EVP_PKEY_free(pkey);
+  EVP_MD_CTX_free(ctx);
+  if (length != nullptr) *length = size;
+  return mac;
+}
+
+// OpenSSL's one-shot HMAC, which goes through neither function.
+Mac one_shot(const std::vector<unsigned char>& key, const std::vector<unsigned char>& data,
+             const EVP_MD* md = EVP_sha256()) {
+  Mac mac{};
+  unsigned int size = 0;
+  EXPECT_NE(HMAC(md, key.data(), static_cast<int>(key.size()), data.data(), data.size(), mac.data(),
+                 &size),
+            nullptr);
+  return mac;
+}
+
+std::vector<unsigned char> bytes(std::size_t n, std::uint32_t seed) {
+  std::vector<unsigned char> out(n);
+  std::uint32_t x = seed * 2654435761U + 1U;
+  for (auto& b : out) {
+    x = x * 1664525U + 1013904223U;
+    b = static_cast<unsigned char>(x >> 24);
+  }
+  return out;
+}
+
+TEST(SessionKeyCache, IsActiveInAnExecutableThatLinksIt) {
+  EXPECT_TRUE(session_key_cache_counts().active)
+      << "EVP_PKEY_new_mac_key is not this executable's: libfastrtps would bypass the cache";
+}
+
+TEST(SessionKeyCache, AHitGivesTheSameMacAsOpenSsl) {
+  for (const std::size_t key_bytes : {16u, 32u}) {
+    const auto key = bytes(key_bytes, 1000 + static_cast<std::uint32_t>(key_bytes));
+    const auto data = bytes(46, 7);
+    const SessionKeyCacheCounts before = session_key_cache_counts();
+    EXPECT_EQ(fastdds_sequence(key, data), one_shot(key, data));  // the miss
+    const SessionKeyCacheCounts after_miss = session_key_cache_counts();
+    EXPECT_EQ(after_miss.misses, before.misses + 1);
+    for (int i = 0; i < 3; ++i) {
+      const auto other_data = bytes(46, 100 + static_cast<std::uint32_t>(i));
+      EXPECT_EQ(fastdds_sequence(key, other_data), one_shot(key, other_data)) << "hit " << i;
+    }
+    const SessionKeyCacheCounts after = session_key_cache_counts();
+    EXPECT_EQ(after.hits, after_miss.hits + 3);
+    EXPECT_EQ(after.misses, after_miss.misses);
+    EXPECT_EQ(after.copied_inits, before.copied_inits + 4);
+  }
+}
+
+TEST(SessionKeyCache, KeysThatDifferInOneByteAreNotConfused) {
+  const auto data = bytes(46, 9);
+  auto key = bytes(32, 5);
+  const Mac first = fastdds_sequence(key, data);
+  key[31] ^= 0x01;
+  const Mac second = fastdds_sequence(key, data);
+  EXPECT_NE(first, second);
+  EXPECT_EQ(second, one_shot(key, data));
+}
+
+TEST(SessionKeyCache, PastItsCapacityEvictsAndStaysExact) {
+  const SessionKeyCacheCounts before = session_key_cache_counts();
+  const auto data = bytes(46, 11);
+  const auto hot = bytes(32, 424242);
+  const std::size_t keys = 2 * kSessionKeyCacheSlots;
+  for (std::size_t i = 0; i < keys; ++i) {
+    const auto key = bytes(32, 5000 + static_cast<std::uint32_t>(i));
+    ASSERT_EQ(fastdds_sequence(key, data), one_shot(key, data)) << "key " << i;
+    // A key in use all along is never the least recently used one.
+    ASSERT_EQ(fastdds_sequence(hot, data), one_shot(hot, data)) << "hot key after key " << i;
+  }
+  const SessionKeyCacheCounts after = session_key_cache_counts();
+  EXPECT_GE(after.evictions - before.evictions, keys - kSessionKeyCacheSlots);
+  EXPECT_LE(after.misses - before.misses, keys + 1) << "the hot key was evicted";
+}
+
+TEST(SessionKeyCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
+  const auto key = bytes(32, 77);
+  const auto data = bytes(46, 78);
+  fastdds_sequence(key, data);  // cached
+  const SessionKeyCacheCounts before = session_key_cache_counts();
+  std::size_t length = 0;
+  EXPECT_EQ(fastdds_sequence(key, data, EVP_sha512(), &length), one_shot(key, data, EVP_sha512()));
+  EXPECT_EQ(length, 64u);
+  EXPECT_EQ(session_key_cache_counts().copied_inits, before.copied_inits)
+      << "a SHA-512 initialisation was answered from the SHA-256 context";
+
+  // Not an HMAC key: OpenSSL's own EVP_PKEY_new_mac_key, whatever it makes of it.
+  const SessionKeyCacheCounts before_cmac = session_key_cache_counts();
+  EVP_PKEY_free(EVP_PKEY_new_mac_key(EVP_PKEY_RSA, nullptr, key.data(), 32));
+  const SessionKeyCacheCounts after_cmac = session_key_cache_counts();
+  EXPECT_EQ(after_cmac.misses, before_cmac.misses);
+  EXPECT_EQ(after_cmac.hits, before_cmac.hits);
+
+  // A signing key (what PKI-DH authentication signs with): OpenSSL's EVP_DigestSignInit, and
+  // the signature verifies.
+  EVP_PKEY* ec = EVP_EC_gen("P-256");
+  ASSERT_NE(ec, nullptr);
+  EVP_MD_CTX* sign = EVP_MD_CTX_new();
+  EVP_PKEY_CTX* pctx = nullptr;
+  ASSERT_EQ(EVP_DigestSignInit(sign, &pctx, EVP_sha256(), nullptr, ec), 1);
+  ASSERT_EQ(EVP_DigestSignUpdate(sign, data.data(), data.size()), 1);
+  std::array<unsigned char, 128> signature{};
+  std::size_t size = signature.size();
+  ASSERT_EQ(EVP_DigestSignFinal(sign, signature.data(), &size), 1);
+  EVP_MD_CTX* verify = EVP_MD_CTX_new();
+  ASSERT_EQ(EVP_DigestVerifyInit(verify, nullptr, EVP_sha256(), nullptr, ec), 1);
+  EXPECT_EQ(EVP_DigestVerify(verify, signature.data(), size, data.data(), data.size()), 1);
+  EVP_MD_CTX_free(verify);
+  EVP_MD_CTX_free(sign);
+  EVP_PKEY_free(ec);
+  EXPECT_EQ(session_key_cache_counts().copied_inits, before.copied_inits);
+}
+
+TEST(SessionKeyCache, ThreadsDerivingWithSharedKeysAllGetOpenSslsMac) {
+  constexpr int kThreads = 4;
+  constexpr int kRounds = 500;
+  std::vector<std::vector<unsigned char>> keys;
+  for (std::uint32_t k = 0; k < 6; ++k) keys.push_back(bytes(32, 9000 + k));
+  std::vector<int> wrong(kThreads, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < kThreads; ++t) {
+    threads.emplace_back([&, t] {
+      for (int r = 0; r < kRounds; ++r) {
+        const auto& key = keys[static_cast<std::size_t>(r + t) % keys.size()];
+        const auto data = bytes(46, static_cast<std::uint32_t>(t * kRounds + r));
+        if (fastdds_sequence(key, data) != one_shot(key, data))
+          ++wrong[static_cast<std::size_t>(t)];
+      }
+    });
+  }
+  for (auto& thread : threads) thread.join();
+  for (int t = 0; t < kThreads; ++t)
+    EXPECT_EQ(wrong[static_cast<std::size_t>(t)], 0) << "thread " << t;
+}
+
+}  // namespace
+}  // namespace pgpc::dds
