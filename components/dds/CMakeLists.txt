@@ -4,9 +4,9 @@
 #             without our warning flags; its include dir is SYSTEM so its headers do not trip
 #             -Werror in our code.
 #   pgpc_dds  participant, typed endpoints, signals, logging, status, the validating UDP
-#             transport, DDS Security's session-key cache (session_key_cache.hpp). Public headers include no Fast DDS header (only the generated type
-#             headers, which need fastcdr alone); the DDS entities live behind pimpl in the .cpp
-#             files. The RTPS validator itself is pgpc_rtps_validator (components/CMakeLists.txt),
+#             transport, DDS Security's crypto cache (crypto_cache.hpp). Public headers include
+#             no Fast DDS header (only the generated type headers, which need fastcdr alone);
+#             the DDS entities live behind pimpl in the .cpp files. The RTPS validator itself is pgpc_rtps_validator (components/CMakeLists.txt),
 #             built without DDS for the unit tests and the fuzzer.
 
 find_package(fastcdr REQUIRED)
@@ -63,11 +63,11 @@ add_library(pgpc_dds STATIC
   topics.cpp
   status_publisher.cpp
   status_readers.cpp
-  session_key_cache.cpp)
+  crypto_cache.cpp)
 # Consumers include "dds/participant.hpp" etc., as core's headers are "robot/...".
 target_include_directories(pgpc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # pgpc_core for config/timing_mode.hpp (TopicTraits<T>::profile); nothing of core is linked in.
-# session_key_cache.cpp defines two OpenSSL functions for libfastrtps to bind to (its header):
+# crypto_cache.cpp defines two OpenSSL functions for libfastrtps to bind to (its header):
 # OpenSSL's own are reached with dlvsym.
 find_package(OpenSSL REQUIRED)
 target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator pgpc_core fastrtps fastcdr

@@ -20,7 +20,7 @@
 #include <sstream>
 
 #include "config/config_node.hpp"
-#include "dds/session_key_cache.hpp"
+#include "dds/crypto_cache.hpp"
 #include "run/loop_pass.hpp"
 #include "run/realtime.hpp"
 
@@ -625,13 +625,13 @@ void Node::write_stats(int exit_code) const {
                                        ", \"dropped_by_reason\": {" + by_reason + "}}");
   }
   if (deploy_.security.enabled) {
-    // DDS Security's session keys derived once per key (dds/session_key_cache.hpp).
-    const dds::SessionKeyCacheCounts keys = dds::session_key_cache_counts();
-    out.add_json("session_key_cache",
-                 std::string("{\"active\": ") + (keys.active ? "true" : "false") +
-                     ", \"hits\": " + count(keys.hits) + ", \"misses\": " + count(keys.misses) +
-                     ", \"evictions\": " + count(keys.evictions) +
-                     ", \"copied_inits\": " + count(keys.copied_inits) + "}");
+    // What the crypto plugin asked OpenSSL for and got made once (dds/crypto_cache.hpp).
+    const dds::CryptoCacheCounts crypto = dds::crypto_cache_counts();
+    out.add_json("crypto_cache", std::string("{\"active\": ") + (crypto.active ? "true" : "false") +
+                                     ", \"hits\": " + count(crypto.hits) +
+                                     ", \"misses\": " + count(crypto.misses) +
+                                     ", \"evictions\": " + count(crypto.evictions) +
+                                     ", \"copied_inits\": " + count(crypto.copied_inits) + "}");
   }
   out.write(path);
 }

@@ -27,9 +27,9 @@
 #include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "dds/crypto_cache.hpp"
 #include "dds/detail/participant_impl.hpp"
 #include "dds/log.hpp"
-#include "dds/session_key_cache.hpp"
 #include "dds/validating_transport.hpp"
 
 namespace pgpc::dds {
@@ -243,11 +243,11 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
     set("dds.sec.access.builtin.Access-Permissions.governance", file_uri(files.governance));
     set("dds.sec.access.builtin.Access-Permissions.permissions", file_uri(files.permissions));
     set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
-    if (!session_key_cache_counts().active) {
+    if (!crypto_cache_counts().active) {
       log_warn(
-          "DDS Security: the session-key cache is off (PGPC_SESSION_KEY_CACHE=0, or this "
-          "executable does not export it): every protected message received derives its keys "
-          "again, about 5 us each (dds/session_key_cache.hpp)");
+          "DDS Security: the crypto cache is off (PGPC_CRYPTO_CACHE=0, or this executable does "
+          "not export it): every protected message received derives its session keys again, "
+          "about 6 us each (dds/crypto_cache.hpp)");
     }
   }
 

@@ -28,7 +28,7 @@ add_test(NAME UdpChain.RunsThreeProcessesAndWritesValidJson
 set_tests_properties(UdpChain.RunsThreeProcessesAndWritesValidJson PROPERTIES
                      LABELS benchmark TIMEOUT 60)
 
-# DDS Security's session-key derivation with and without the cache (dds/session_key_cache.hpp).
+# DDS Security's session-key derivation with and without the crypto cache (dds/crypto_cache.hpp).
 find_package(OpenSSL REQUIRED)
 add_executable(dds_bench dds_bench.cpp)
 target_link_libraries(dds_bench PRIVATE pgpc_dds OpenSSL::Crypto benchmark::benchmark

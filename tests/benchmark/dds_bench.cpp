@@ -1,5 +1,5 @@
 // What DDS Security's session-key derivation costs a receiver, per protected message level
-// (Google Benchmark; dds/session_key_cache.hpp). The sequence is Fast DDS 2.9.1's
+// (Google Benchmark; dds/crypto_cache.hpp). The sequence is Fast DDS 2.9.1's
 // (AESGCMGMAC_Transform::compute_sessionkey): an HMAC key of the master key, a digest-sign
 // context with SHA-256, the 46 bytes of "SessionKey" | salt | session id, the MAC. Numbers go
 // to the README with the machine named; nothing here is asserted.

@@ -92,19 +92,19 @@ void expect_lockstep_reproduces_offline(const PaperCase& c) {
   EXPECT_EQ(static_cast<std::size_t>(*samples), diff.rows_reference);
 
   // Under security every process derived its session keys from the cache
-  // (dds/session_key_cache.hpp): libfastrtps's calls were bound to it, and the loop above
+  // (dds/crypto_cache.hpp): libfastrtps's calls were bound to it, and the loop above
   // decrypted with what it gave.
   for (const char* name :
        {"trajectory_planner", "gpc_controller", "drive_allocator", "plant_simulator", "recorder"}) {
     const YAML::Node stats = load_json(dir.file(std::string("run/") + name + ".json"));
     ASSERT_TRUE(stats) << "no or unreadable stats of " << name;
-    const std::optional<double> hits = number_at(stats, "session_key_cache.hits");
+    const std::optional<double> hits = number_at(stats, "crypto_cache.hits");
     if (c.security_off) {
-      EXPECT_FALSE(hits.has_value()) << name << " reports a session-key cache with security off";
+      EXPECT_FALSE(hits.has_value()) << name << " reports a crypto cache with security off";
       continue;
     }
-    const std::optional<double> misses = number_at(stats, "session_key_cache.misses");
-    ASSERT_TRUE(hits.has_value() && misses.has_value()) << name << ": no session_key_cache";
+    const std::optional<double> misses = number_at(stats, "crypto_cache.misses");
+    ASSERT_TRUE(hits.has_value() && misses.has_value()) << name << ": no crypto_cache";
     EXPECT_GT(*misses, 0.0) << name;
     EXPECT_GT(*hits, 10.0 * *misses) << name << ": the session keys were not cached";
   }

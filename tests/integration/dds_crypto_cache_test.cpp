@@ -1,14 +1,15 @@
-// DDS Security's session-key cache (dds/session_key_cache.hpp): the calls Fast DDS 2.9 makes to
-// derive a session key give OpenSSL's HMAC-SHA256 whether the key is cached or not, for every
-// key, past the cache's capacity, and from several threads; other uses of the two functions go
-// to OpenSSL. That libfastrtps binds to the cache in the real processes is checked by the
-// lockstep cases (support/lockstep_check.cpp: every process's session_key_cache.hits).
+// The crypto cache (dds/crypto_cache.hpp): the calls Fast DDS 2.9 makes to derive a session key
+// give OpenSSL's HMAC-SHA256 whether the key is cached or not, for every key, past the cache's
+// capacity, and from several threads; other uses of those functions go to OpenSSL. That
+// libfastrtps binds to the cache in the
+// real processes is checked by the lockstep cases (support/lockstep_check.cpp: every process's
+// crypto_cache figures).
 
-#include "dds/session_key_cache.hpp"
+#include "dds/crypto_cache.hpp"
 
 #include <gtest/gtest.h>
-#include <openssl/evp.h>
 #include <openssl/ec.h>
+#include <openssl/evp.h>
 #include <openssl/hmac.h>
 
 #include <array>
@@ -63,31 +64,31 @@ std::vector<unsigned char> bytes(std::size_t n, std::uint32_t seed) {
   return out;
 }
 
-TEST(SessionKeyCache, IsActiveInAnExecutableThatLinksIt) {
-  EXPECT_TRUE(session_key_cache_counts().active)
+TEST(CryptoCache, IsActiveInAnExecutableThatLinksIt) {
+  EXPECT_TRUE(crypto_cache_counts().active)
       << "EVP_PKEY_new_mac_key is not this executable's: libfastrtps would bypass the cache";
 }
 
-TEST(SessionKeyCache, AHitGivesTheSameMacAsOpenSsl) {
+TEST(CryptoCache, AHitGivesTheSameMacAsOpenSsl) {
   for (const std::size_t key_bytes : {16u, 32u}) {
     const auto key = bytes(key_bytes, 1000 + static_cast<std::uint32_t>(key_bytes));
     const auto data = bytes(46, 7);
-    const SessionKeyCacheCounts before = session_key_cache_counts();
+    const CryptoCacheCounts before = crypto_cache_counts();
     EXPECT_EQ(fastdds_sequence(key, data), one_shot(key, data));  // the miss
-    const SessionKeyCacheCounts after_miss = session_key_cache_counts();
+    const CryptoCacheCounts after_miss = crypto_cache_counts();
     EXPECT_EQ(after_miss.misses, before.misses + 1);
     for (int i = 0; i < 3; ++i) {
       const auto other_data = bytes(46, 100 + static_cast<std::uint32_t>(i));
       EXPECT_EQ(fastdds_sequence(key, other_data), one_shot(key, other_data)) << "hit " << i;
     }
-    const SessionKeyCacheCounts after = session_key_cache_counts();
+    const CryptoCacheCounts after = crypto_cache_counts();
     EXPECT_EQ(after.hits, after_miss.hits + 3);
     EXPECT_EQ(after.misses, after_miss.misses);
     EXPECT_EQ(after.copied_inits, before.copied_inits + 4);
   }
 }
 
-TEST(SessionKeyCache, KeysThatDifferInOneByteAreNotConfused) {
+TEST(CryptoCache, KeysThatDifferInOneByteAreNotConfused) {
   const auto data = bytes(46, 9);
   auto key = bytes(32, 5);
   const Mac first = fastdds_sequence(key, data);
@@ -97,37 +98,37 @@ TEST(SessionKeyCache, KeysThatDifferInOneByteAreNotConfused) {
   EXPECT_EQ(second, one_shot(key, data));
 }
 
-TEST(SessionKeyCache, PastItsCapacityEvictsAndStaysExact) {
-  const SessionKeyCacheCounts before = session_key_cache_counts();
+TEST(CryptoCache, PastItsCapacityEvictsAndStaysExact) {
+  const CryptoCacheCounts before = crypto_cache_counts();
   const auto data = bytes(46, 11);
   const auto hot = bytes(32, 424242);
-  const std::size_t keys = 2 * kSessionKeyCacheSlots;
+  const std::size_t keys = 2 * kSessionKeySlots;
   for (std::size_t i = 0; i < keys; ++i) {
     const auto key = bytes(32, 5000 + static_cast<std::uint32_t>(i));
     ASSERT_EQ(fastdds_sequence(key, data), one_shot(key, data)) << "key " << i;
     // A key in use all along is never the least recently used one.
     ASSERT_EQ(fastdds_sequence(hot, data), one_shot(hot, data)) << "hot key after key " << i;
   }
-  const SessionKeyCacheCounts after = session_key_cache_counts();
-  EXPECT_GE(after.evictions - before.evictions, keys - kSessionKeyCacheSlots);
+  const CryptoCacheCounts after = crypto_cache_counts();
+  EXPECT_GE(after.evictions - before.evictions, keys - kSessionKeySlots);
   EXPECT_LE(after.misses - before.misses, keys + 1) << "the hot key was evicted";
 }
 
-TEST(SessionKeyCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
+TEST(CryptoCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
   const auto key = bytes(32, 77);
   const auto data = bytes(46, 78);
   fastdds_sequence(key, data);  // cached
-  const SessionKeyCacheCounts before = session_key_cache_counts();
+  const CryptoCacheCounts before = crypto_cache_counts();
   std::size_t length = 0;
   EXPECT_EQ(fastdds_sequence(key, data, EVP_sha512(), &length), one_shot(key, data, EVP_sha512()));
   EXPECT_EQ(length, 64u);
-  EXPECT_EQ(session_key_cache_counts().copied_inits, before.copied_inits)
+  EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits)
       << "a SHA-512 initialisation was answered from the SHA-256 context";
 
   // Not an HMAC key: OpenSSL's own EVP_PKEY_new_mac_key, whatever it makes of it.
-  const SessionKeyCacheCounts before_cmac = session_key_cache_counts();
+  const CryptoCacheCounts before_cmac = crypto_cache_counts();
   EVP_PKEY_free(EVP_PKEY_new_mac_key(EVP_PKEY_RSA, nullptr, key.data(), 32));
-  const SessionKeyCacheCounts after_cmac = session_key_cache_counts();
+  const CryptoCacheCounts after_cmac = crypto_cache_counts();
   EXPECT_EQ(after_cmac.misses, before_cmac.misses);
   EXPECT_EQ(after_cmac.hits, before_cmac.hits);
 
@@ -148,10 +149,10 @@ TEST(SessionKeyCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
   EVP_MD_CTX_free(verify);
   EVP_MD_CTX_free(sign);
   EVP_PKEY_free(ec);
-  EXPECT_EQ(session_key_cache_counts().copied_inits, before.copied_inits);
+  EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits);
 }
 
-TEST(SessionKeyCache, ThreadsDerivingWithSharedKeysAllGetOpenSslsMac) {
+TEST(CryptoCache, ThreadsDerivingWithSharedKeysAllGetOpenSslsMac) {
   constexpr int kThreads = 4;
   constexpr int kRounds = 500;
   std::vector<std::vector<unsigned char>> keys;

@@ -1,4 +1,4 @@
-#include "dds/session_key_cache.hpp"
+#include "dds/crypto_cache.hpp"
 
 #include <array>
 #include <atomic>
@@ -35,7 +35,7 @@ DigestSignInitFn openssl_digest_sign_init() noexcept {
 
 bool enabled() noexcept {
   static const bool on = [] {
-    const char* value = std::getenv("PGPC_SESSION_KEY_CACHE");
+    const char* value = std::getenv("PGPC_CRYPTO_CACHE");
     return value == nullptr || std::strcmp(value, "0") != 0;
   }();
   return on;
@@ -56,7 +56,7 @@ struct Slot {
 // Every member is trivially destructible and constant-initialised: nothing runs at exit.
 struct Cache {
   std::mutex mutex;
-  std::array<Slot, pgpc::dds::kSessionKeyCacheSlots> slots{};
+  std::array<Slot, pgpc::dds::kSessionKeySlots> slots{};
   std::uint64_t uses = 0;
   std::atomic<std::uint64_t> hits{0};
   std::atomic<std::uint64_t> misses{0};
@@ -168,6 +168,7 @@ extern "C" int EVP_DigestSignInit(EVP_MD_CTX* ctx, EVP_PKEY_CTX** pctx, const EV
     for (const Slot& slot : cache.slots) {
       if (slot.key != pkey || slot.sign_init == nullptr) continue;
       if (EVP_MD_CTX_copy_ex(ctx, slot.sign_init) == 1) {
+        EVP_MD_CTX_set_flags(ctx, EVP_MD_CTX_FLAG_FINALISE);
         cache.copied_inits.fetch_add(1, std::memory_order_relaxed);
         return 1;
       }
@@ -180,8 +181,8 @@ extern "C" int EVP_DigestSignInit(EVP_MD_CTX* ctx, EVP_PKEY_CTX** pctx, const EV
 
 namespace pgpc::dds {
 
-SessionKeyCacheCounts session_key_cache_counts() noexcept {
-  SessionKeyCacheCounts counts;
+CryptoCacheCounts crypto_cache_counts() noexcept {
+  CryptoCacheCounts counts;
   counts.active = enabled() && dlsym(RTLD_DEFAULT, "EVP_PKEY_new_mac_key") ==
                                    reinterpret_cast<void*>(&EVP_PKEY_new_mac_key);
   counts.hits = cache.hits.load(std::memory_order_relaxed);
