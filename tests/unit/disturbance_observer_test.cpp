@@ -44,6 +44,33 @@ TEST(DisturbanceObserver, AConstantForceIsFoundAfterOneSampleWithGainOne) {
   }
 }
 
+TEST(DisturbanceObserver, AKnownStepIsKeptOutOfTheDisturbance) {
+  // The plant moves by a force and by a state increment the controller predicts itself (the
+  // drive model's friction moment); told the increment, the observer finds the force alone.
+  const int n = 3;
+  const DiscreteModel m = double_integrator(n, 0.01, 4.0);
+  DisturbanceObserver told, blind;
+  told.configure(n, ObserverSettings{}, 0.01);
+  blind.configure(n, ObserverSettings{}, 0.01);
+  const Eigen::Vector3d force(0.7, -1.3, 0.05), u(0.2, 0.1, -0.02);
+  StateVector known = StateVector::Zero(2 * n);
+  known.head(n) = Eigen::Vector3d(2e-6, -1e-6, 5e-7);  // a pose increment [m, m, rad]
+  StateVector X = StateVector::Zero(2 * n);
+  for (int k = 0; k < 3; ++k) {
+    told.remember(m, m.B, X, u, known);
+    blind.remember(m, m.B, X, u);
+    X = step(m, X, u, force) + known;
+    ASSERT_TRUE(told.update(X));
+    ASSERT_TRUE(blind.update(X));
+    EXPECT_LT((told.disturbance() - force).norm(), 1e-9 * force.norm()) << "sample " << k;
+  }
+  // Once d^ holds the force, told, the prediction is exact; not told, the observer reads the
+  // increment as an error of its prediction (its pose rows; a pose-only increment moves d^
+  // little: the fit leans on the velocity rows).
+  EXPECT_LT(told.innovation().norm(), 1e-6 * known.norm());
+  EXPECT_GT(blind.innovation().head(n).norm(), 0.5 * known.head(n).norm());
+}
+
 TEST(DisturbanceObserver, ASmallerGainConvergesGeometrically) {
   const int n = 2;
   const DiscreteModel m = double_integrator(n, 0.01, 1.0);

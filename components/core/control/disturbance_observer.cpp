@@ -139,6 +139,15 @@ void DisturbanceObserver::remember(const DiscreteModel& model,
   have_model_ = true;
 }
 
+void DisturbanceObserver::remember(const DiscreteModel& model,
+                                   const Eigen::Ref<const Eigen::MatrixXd>& B_F,
+                                   const Eigen::Ref<const Eigen::VectorXd>& X,
+                                   const Eigen::Ref<const Eigen::VectorXd>& u,
+                                   const Eigen::Ref<const Eigen::VectorXd>& known_step) noexcept {
+  remember(model, B_F, X, u);
+  c_ += known_step;  // e(k) then compares X^(k) with the prediction the law used
+}
+
 bool DisturbanceObserver::update(const Eigen::Ref<const Eigen::VectorXd>& X) noexcept {
   state_ = X;
   if (!s_.enabled || !have_model_) return true;

@@ -153,6 +153,13 @@ class DisturbanceObserver {
   void remember(const DiscreteModel& model, const Eigen::Ref<const Eigen::MatrixXd>& B_F,
                 const Eigen::Ref<const Eigen::VectorXd>& X,
                 const Eigen::Ref<const Eigen::VectorXd>& u) noexcept;
+  /// The same with known_step, a state increment over the sample the controller predicts
+  /// itself beyond A X + B u + c + B_F d_p (2n) [m, m, rad, m/s, m/s, rad/s]: the drive model's
+  /// friction moment (path_controller.hpp), kept out of d^.
+  void remember(const DiscreteModel& model, const Eigen::Ref<const Eigen::MatrixXd>& B_F,
+                const Eigen::Ref<const Eigen::VectorXd>& X,
+                const Eigen::Ref<const Eigen::VectorXd>& u,
+                const Eigen::Ref<const Eigen::VectorXd>& known_step) noexcept;
   /// The new measurement X^(k): corrects d^ and filters its velocity rows into state()
   /// (neither before the first remember(): state() is X^ then). False when the innovation was
   /// not finite (d^ kept, state() is X^).
