@@ -263,6 +263,8 @@ TEST(OffsetFree, TheObserverRemovesMostOfAModelErrorTheControllerDoesNotKnow) {
 
 TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateError) {
   const std::string with = source_path("config/controllers/default.yaml");
+  const DwellRun ideal = dwell_run("drives_ideal", with);  // the reference run
+  record("drives_ideal", ideal);
   // Encoder effects off: what is left of the estimate error is the gears' twist (motor-side
   // encoders), which no estimate from them can see.
   const DwellRun clean = dwell_run("drives_clean", with, drives_plant("clean", false));
@@ -314,16 +316,16 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   EXPECT_EQ(noisy.result.summary.limit_hit_samples, 0);
   EXPECT_TRUE(noisy.result.summary.passed) << noisy.result.summary.verdict;
   // The controller declaring its drives (drive_model: the gears' 3e5 N m/rad and the friction
-  // of config/plants/with_drives.yaml) reads the joint side, q1_encoder - (tau - tau_f) / k, and
-  // predicts the friction's change at the plan's drive velocity. Measured: estimate error
-  // 0.44 um (9.25 um without; the gears alone 0.76 um), tracking 3.03 um (13.7 um; the gears
-  // alone 8.38 um); the largest errors are where a drive reverses. The 1.5x of the ideal
-  // plant (0.93 um) is not met. With the encoders: estimate 2.71 um (10.9 um), tracking 22.1 um
-  // (21.0 um), no limit hit, 926 sign changes at rest.
-  EXPECT_LE(geared_clean.result.summary.max_estimate_error_m,
-            0.07 * clean.result.summary.max_estimate_error_m);
+  // of config/plants/with_drives.yaml) reads the joint side, q1_encoder - (tau - tau_f) / k and
+  // the twist's rate, and predicts the friction at the plan's drive velocity, its mean and its
+  // first moment over the sample (path_controller.hpp). Measured: estimate error 0.072 um
+  // (9.25 um without; the gears alone 0.76 um), tracking 0.857 um (13.7 um; the gears alone
+  // 8.38 um) against the ideal plant's 0.619 um: the 1.5x (0.93 um) is met. With the
+  // encoders: estimate 2.71 um (10.9 um), tracking 22.0 um (21.0 um), no limit hit.
   EXPECT_LE(geared_clean.result.summary.max_tracking_error_m,
-            0.25 * clean.result.summary.max_tracking_error_m);
+            1.5 * ideal.result.summary.max_tracking_error_m);
+  EXPECT_LE(geared_clean.result.summary.max_estimate_error_m,
+            0.02 * clean.result.summary.max_estimate_error_m);
   EXPECT_TRUE(geared_clean.result.summary.passed) << geared_clean.result.summary.verdict;
   EXPECT_LE(geared_noisy.result.summary.max_estimate_error_m,
             0.4 * noisy.result.summary.max_estimate_error_m);

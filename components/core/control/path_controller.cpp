@@ -74,11 +74,13 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
       settings_.design == Design::kTwoStep) {
     saturation_.configure(model, AllocationSettings{}, Ts);
   }
-  no_preference_.setZero(model.arm_count());
-  saturated_.torque.setZero(model.arm_count());
+  const int m = model.arm_count();
+  no_preference_.setZero(m);
+  saturated_.torque.setZero(m);
   u_produced_.setZero(nu);
-  twist_.setZero(model.arm_count());
-  q1_joint_.setZero(model.arm_count());
+  held_torque_.setZero(m);
+  q1_joint_.setZero(m);
+  dq1_joint_.setZero(m);
   B_F_.setZero(2 * n, n);
   pinv_RtT_.setZero(nu, n);
   X_.setZero(2 * n);
@@ -89,25 +91,40 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   planned_velocity_.setZero(n);
   planned_acceleration_.setZero(n);
   acceleration_change_.setZero(n);
+  friction_ = DriveFriction{settings_.viscous_friction, settings_.coulomb_friction,
+                            settings_.coulomb_velocity};
+  drive_velocity_before_.setZero(m);
+  drive_velocity_.setZero(m);
+  drive_velocity_next_.setZero(m);
+  plan_coordinates_.setZero(model.coordinate_count());
+  plan_basis_.setZero(model.coordinate_count(), n);
+  friction_mean_.setZero(m);
+  friction_moment_.setZero(m);
   friction_force_.setZero(n);
   friction_change_.setZero(n);
-  previous_plan_velocity_.setZero(n);
-  drive_velocity_.setZero(model.arm_count());
-  drive_velocity_next_.setZero(model.arm_count());
+  moment_force_.setZero(n);
+  known_step_.setZero(2 * n);
+  free_.setZero(2 * n);
+  free_next_.setZero(2 * n);
+  w_known_.setZero(settings.law.horizon * n);
+  wv_known_.setZero(settings.law.horizon * n);
 }
 
 void PathController::reset(const Eigen::Ref<const Eigen::VectorXd>& x0) {
   estimator_.reset(x0);
   observer_.reset();
   u_prev_.setZero();
-  twist_.setZero();
+  held_torque_.setZero();
   // The robot rests before the start: the plan's velocity and acceleration were zero.
   planned_velocity_.setZero();
   planned_acceleration_.setZero();
   acceleration_change_.setZero();
+  drive_velocity_before_.setZero();
+  drive_velocity_.setZero();
+  drive_velocity_next_.setZero();
   friction_force_.setZero();
   friction_change_.setZero();
-  previous_plan_velocity_.setZero();
+  known_step_.setZero();
 }
 
 void PathController::planned_acceleration_change(
@@ -138,10 +155,9 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
     return out.status = ControllerStatus::kBadInput;
   }
   planned_acceleration_change(wv);
-  // The joint side of the gears: the encoders' reading less the twist of the held torque.
-  q1_joint_ = q1;
-  if (settings_.gear_stiffness > 0.0) q1_joint_ -= twist_;
-  if (estimator_.update(q1_joint_, dq1) != EstimateStatus::kOk) {
+  if (settings_.models_friction()) planned_drive_velocity(w, wv);
+  read_joint_side(q1, dq1);
+  if (estimator_.update(q1_joint_, dq1_joint_) != EstimateStatus::kOk) {
     observer_.forget();
     return out.status = ControllerStatus::kEstimateFailed;
   }
@@ -164,7 +180,7 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   if (observer_.enabled()) {
     disturbance_input_matrix();
     if (settings_.models_friction()) {
-      friction_change(wv);
+      friction_change();
       out.disturbance = observer_.extrapolate(acceleration_change_, friction_change_);
     } else {
       out.disturbance = observer_.extrapolate(acceleration_change_);
@@ -173,7 +189,11 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   }
   predict(predicted_, X_, settings_.law.horizon, n, prediction_);
   u_before_ = u_prev_;
-  const LawStatus law = law_.solve(prediction_, w, wv, u_prev_, u_all_, out.sqrt_J);
+  const bool with_known_step = observer_.enabled() && settings_.models_friction();
+  if (with_known_step) known_step_targets(w, wv);
+  const LawStatus law =
+      with_known_step ? law_.solve(prediction_, w_known_, wv_known_, u_prev_, u_all_, out.sqrt_J)
+                      : law_.solve(prediction_, w, wv, u_prev_, u_all_, out.sqrt_J);
   if (law == LawStatus::kFailed || !u_all_.allFinite()) {
     observer_.forget();
     return out.status = ControllerStatus::kSolverFailed;
@@ -181,59 +201,87 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   out.u = u_all_.head(nu);
   u_prev_ = out.u;
   if (observer_.enabled() || settings_.gear_stiffness > 0.0) produced_input(out.u);
-  if (observer_.enabled()) observer_.remember(discrete_, B_F_, X_, u_produced_);
+  if (with_known_step) {
+    observer_.remember(discrete_, B_F_, X_, u_produced_, known_step_);
+  } else if (observer_.enabled()) {
+    observer_.remember(discrete_, B_F_, X_, u_produced_);
+  }
   if (settings_.gear_stiffness > 0.0) {
-    // tau(k) / k for the next reading: the drive torques of the input just computed.
+    // tau(k) for the next reading: the drive torques of the input just computed.
     if (linearizer_.design() == Design::kTwoStep) {
-      twist_ = saturated_.torque;
+      held_torque_ = saturated_.torque;
     } else {
-      twist_ = u_produced_;
+      held_torque_ = u_produced_;
     }
-    // The gear carries the drive torque less the motor's friction (drive_velocity_ holds the
-    // sample's mean tau_f after friction_change()).
-    if (settings_.models_friction()) twist_ -= drive_velocity_;
-    twist_ /= settings_.gear_stiffness;
   }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
 }
 
-namespace {
-
-/// ln cosh(x), without overflow: |x| + ln(1 + e^(-2|x|)) - ln 2.
-double log_cosh(double x) noexcept {
-  const double a = std::abs(x);
-  return a + std::log1p(std::exp(-2.0 * a)) - std::log(2.0);
+void PathController::planned_drive_velocity(const Eigen::Ref<const Eigen::VectorXd>& w,
+                                            const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
+  // v(k+1) = R_q1(w(k+1)) w'(k+1), R_q1 the drive rows of R (3) at the planned pose; where the
+  // plan leaves the workspace (the estimate will fail too), R_q1 of the last linearisation.
+  const int n = model_->dof(), m = model_->arm_count();
+  drive_velocity_before_ = drive_velocity_;
+  drive_velocity_ = drive_velocity_next_;
+  if (model_->physical_coordinates(w.head(n), plan_coordinates_) &&
+      model_->null_space_basis(plan_coordinates_, plan_basis_)) {
+    drive_velocity_next_.noalias() = plan_basis_.middleRows(n, m) * wv.head(n);
+  } else {
+    drive_velocity_next_.noalias() = linearizer_.terms().RtT.transpose() * wv.head(n);
+  }
 }
 
-}  // namespace
+void PathController::read_joint_side(const Eigen::Ref<const Eigen::VectorXd>& q1,
+                                     const Eigen::Ref<const Eigen::VectorXd>& dq1) noexcept {
+  // q1 = q1_encoder - (tau(k-1) - tau_f(v(k))) / k,  q1' = q1'_encoder + tau_f'(v(k)) a(k) / k
+  q1_joint_ = q1;
+  dq1_joint_ = dq1;
+  const double k = settings_.gear_stiffness;
+  if (!(k > 0.0)) return;
+  q1_joint_ -= held_torque_ / k;
+  if (!settings_.models_friction()) return;
+  for (Eigen::Index i = 0; i < q1_joint_.size(); ++i) {
+    const double v = drive_velocity_(i);
+    const double a = (drive_velocity_next_(i) - drive_velocity_before_(i)) / (2.0 * Ts_);
+    q1_joint_(i) += friction_.torque(v) / k;
+    dq1_joint_(i) += friction_.slope(v) * a / k;
+  }
+}
 
-void PathController::friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
-  // The sample's mean of tau_f(v) over the plan's drive velocity, a ramp from v0 = R_q1 w'(k) to
-  // v1 = R_q1 w'(k+1) (the ZOH model's force is the sample's mean): b (v0 + v1) / 2 and
-  //   c v_eps (ln cosh(v1 / v_eps) - ln cosh(v0 / v_eps)) / (v1 - v0),
-  // c tanh(v / v_eps) itself where v1 and v0 agree to 1e-6 v_eps. A drive reverses within a
-  // sample (the tanh's width 2 v_eps passes in a few ms), so the mean is not tanh of the mean.
+void PathController::friction_change() noexcept {
+  // Over the ramp v(k) -> v(k+1) of the coming sample: FM_f = -R^T T tau_f with tau_f the mean,
+  // G = -R^T T g with g the first moment (drive_friction.hpp), and e = [Ts B_F,v G; 0].
   const int n = model_->dof();
   const ActuationMatrix& RtT = linearizer_.terms().RtT;  // R^T T = R_q1^T
-  const double b = settings_.viscous_friction, c = settings_.coulomb_friction;
-  const double v_eps = settings_.coulomb_velocity;
-  drive_velocity_.noalias() = RtT.transpose() * previous_plan_velocity_;  // v0
-  drive_velocity_next_.noalias() = RtT.transpose() * wv.head(n);          // v1
-  previous_plan_velocity_ = wv.head(n);
   for (Eigen::Index i = 0; i < drive_velocity_.size(); ++i) {
-    const double v0 = drive_velocity_(i), v1 = drive_velocity_next_(i);
-    double coulomb = 0.0;
-    if (c > 0.0) {
-      coulomb = std::abs(v1 - v0) > 1e-6 * v_eps
-                    ? c * v_eps * (log_cosh(v1 / v_eps) - log_cosh(v0 / v_eps)) / (v1 - v0)
-                    : c * std::tanh(0.5 * (v0 + v1) / v_eps);
-    }
-    drive_velocity_(i) = 0.5 * b * (v0 + v1) + coulomb;  // the mean tau_f
+    friction_.over_ramp(drive_velocity_(i), drive_velocity_next_(i), friction_mean_(i),
+                        friction_moment_(i));
   }
   friction_change_ = -friction_force_;
-  friction_force_.noalias() = -RtT * drive_velocity_;  // FM_f = -R^T T tau_f
+  friction_force_.noalias() = -RtT * friction_mean_;
   friction_change_ += friction_force_;
+  moment_force_.noalias() = -RtT * friction_moment_;
+  known_step_.head(n).noalias() = B_F_.bottomRows(n) * moment_force_;
+  known_step_.head(n) *= Ts_;
+  known_step_.tail(n).setZero();
+}
+
+void PathController::known_step_targets(const Eigen::Ref<const Eigen::VectorXd>& w,
+                                        const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept {
+  // The prediction with e in the coming sample is the law's plus A^j e at stage j + 1; the law
+  // minimises the same criterion with the targets less it.
+  const int n = model_->dof();
+  w_known_ = w;
+  wv_known_ = wv;
+  free_ = known_step_;
+  for (int j = 0; j < settings_.law.horizon; ++j) {
+    w_known_.segment(j * n, n) -= free_.head(n);
+    wv_known_.segment(j * n, n) -= free_.tail(n);
+    free_next_.noalias() = predicted_.A * free_;
+    free_ = free_next_;
+  }
 }
 
 void PathController::produced_input(const InputVector& u) noexcept {
@@ -271,6 +319,7 @@ void PathController::predicted_drive_step(Eigen::Ref<Eigen::VectorXd> out) const
   next.noalias() = predicted_.A * X_;
   next.noalias() += predicted_.B * u_prev_;  // u_prev_ is u(k) after step()
   next += predicted_.d;
+  next += known_step_;  // zero without the drive model's friction
   const PoseVector dx = next.head(n) - X_.head(n);
   out.noalias() = linearizer_.terms().R.middleRows(n, m) * dx;
 }

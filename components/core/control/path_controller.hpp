@@ -18,26 +18,42 @@
 // angle at the joint is q1 + tau_g / k on a two-mass gear (tau_g the torque the gear carries).
 // Invisible to any estimate from those encoders alone, the twist is known to the controller
 // from its own input: over the sample that ended the drives applied tau(k-1) (held), and in the
-// quasi-static gear tau_g = tau(k-1) - tau_f (the motor's friction, when the drive model
-// declares it; the rotor's inertia takes a few per cent, and the gear's resonance, far above
-// the band, rings out within the sample). So the estimator reads
-//   q1(k) = q1_encoder(k) - (tau(k-1) - tau_f(k-1)) / k,
+// quasi-static gear tau_g = tau(k-1) - tau_f(v(k)) (the motor's friction at the reading, when
+// the drive model declares it; the rotor's inertia takes a few per cent, and the gear's
+// resonance, far above the band, rings out within the sample). So the estimator reads
+//   q1(k)  = q1_encoder(k)  - (tau(k-1) - tau_f(v(k))) / k,
+//   q1'(k) = q1'_encoder(k) + tau_f'(v(k)) a(k) / k,
 // tau(k-1) the drive torques the controller's input gives: the direct design's u itself; in the
-// two-step design the minimum-norm allocation of alpha u(k-1) (17), the torque limits applied.
+// two-step design the minimum-norm allocation of alpha u(k-1) (17), the torque limits applied;
+// v(k) and a(k) = (v(k+1) - v(k-1)) / (2 Ts) the plan's drive velocity and acceleration (below).
+// The second line is the twist's rate, -d(tau_g / k)/dt with tau held: where a drive reverses,
+// tau_f sweeps 2c within a few ms and the motor runs ahead of the joint by up to 1e-3 rad/s
+// (0.5 mm/s at a 0.5 m link), which, read as the joint's, the observer took for a force.
 // An antibacklash preload lies in the null space of R^T T and twists the drives in a direction
 // the least-squares pose of (4) does not see, so it needs no term. Measured on the laboratory
 // robot (with_drives, no backlash, exact encoders, k = 3e5 N m/rad): the estimate error
-// 9.25 -> 0.76 um (0.44 um with the friction), README's offset-free table.
+// 9.25 -> 0.76 um with the gears alone, 0.072 um with the friction (README's offset-free table).
 //
 // Drive friction (ControllerSettings::coulomb_friction, viscous_friction > 0; needs the observer
 // and the tracking criterion): tau_f = b v + c tanh(v / v_eps) at each drive, over the plan's
-// drive velocity in the coming sample (a ramp from R_q1 w'(k) to R_q1 w'(k+1); the sample's mean,
-// friction_change()), as the generalized force FM_f = -R^T T tau_f. d^ is the whole force of
-// the sample that ended, so the observer's prediction adds the change FM_f(k) - FM_f(k-1)
-// (extrapolate's known change): where a drive reverses, the Coulomb force changes sign within a
-// sample, which d^ alone follows a sample late; at rest the plan's v = 0 takes the Coulomb
-// force of the motion out of d^. Measured (as above): tracking 8.38 um with the gears alone,
-// 3.32 um with tanh of the ramp's mean velocity, 3.03 um with the sample's mean.
+// drive velocity in the coming sample, a ramp from v(k) to v(k+1),
+//   v(j) = R_q1(w(j)) w'(j),
+// the drive velocities of the planned pose and velocity (R_q1 at the planned pose, not at the
+// estimate: over a sample R_q1 itself changes the drive velocity by R_q1' x' Ts, a few v_eps
+// where a drive reverses, enough to put the reversal in the wrong sample). Its generalized force
+// FM_f(s) = -R^T T tau_f(v(s)), s in [0, 1] over the sample, enters the prediction twice:
+//   - its mean (friction_change()): d^ is the whole force of the sample that ended, so the
+//     observer's prediction adds the change FM_f(k) - FM_f(k-1) (extrapolate's known change);
+//     at rest the plan's v = 0 takes the Coulomb force of the motion out of d^;
+//   - its first moment G = integral of (1/2 - s) FM_f(s) ds: a force that changes within the
+//     sample (a drive reversing: tau_f changes sign by 2c) moves the pose at the sample's end by
+//     Ts^2 M^-1 G beyond its mean's share (the ZOH's position rows, to first order in Ts Ac):
+//     the known state increment of the coming sample e = [Ts B_F,v G; 0] (B_F,v = Ts M^-1 the
+//     velocity rows of B_F), in the law's prediction (the targets less its free response
+//     A^j e, j = 0..N-1) and in the observer's.
+// Measured (as above): tracking 8.38 um with the gears alone; with the friction, 3.03 um with
+// its mean over R_q1 at the estimate, 2.69 um with R_q1 at the planned pose, 2.06 um with the
+// moment and the twist at the reading's friction, 0.86 um with the twist's rate too.
 //
 // Two criteria (ControllerSettings::criterion):
 //   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
@@ -56,6 +72,7 @@
 
 #include "control/disturbance_observer.hpp"
 #include "control/drive_allocation.hpp"
+#include "control/drive_friction.hpp"
 #include "control/linear_model.hpp"
 #include "control/predictive_law.hpp"
 #include "control/state_estimator.hpp"
@@ -78,7 +95,7 @@ struct ControllerSettings {
   bool models_friction() const { return viscous_friction > 0.0 || coulomb_friction > 0.0; }
   /// The controller's drive model: the gears' torsional stiffness k at the joint [N m/rad]
   /// (0: rigid gears). With k > 0 the drive angles are corrected for the gears' static twist,
-  /// q1 = q1_encoder - tau(k-1) / k (the encoders read the motor side), below.
+  /// q1 = q1_encoder - tau(k-1) / k (the encoders read the motor side), above.
   double gear_stiffness = 0.0;
   double fd_step = 1e-6;             ///< step of the central-difference check (tests only)
   double estimate_tolerance = 1e-3;  ///< FK residual bound [m]
@@ -149,6 +166,19 @@ class PathController {
   void produced_input(const InputVector& u) noexcept;
   /// a(k) - a(k-1) of the plan into acceleration_change_ (observer.acceleration_trend).
   void planned_acceleration_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
+  /// v(k+1) = R_q1(w(k+1)) w'(k+1) into drive_velocity_next_, v(k) and v(k-1) moved on (drive
+  /// friction).
+  void planned_drive_velocity(const Eigen::Ref<const Eigen::VectorXd>& w,
+                              const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
+  /// The encoders' reading at the joints, q1_joint_ and dq1_joint_ (gear twist).
+  void read_joint_side(const Eigen::Ref<const Eigen::VectorXd>& q1,
+                       const Eigen::Ref<const Eigen::VectorXd>& dq1) noexcept;
+  /// FM_f(k) - FM_f(k-1) into friction_change_ and the first moment's increment into
+  /// known_step_ (drive friction), after linearize() and disturbance_input_matrix().
+  void friction_change() noexcept;
+  /// The targets w, w' less the free response of known_step_ into w_known_, wv_known_.
+  void known_step_targets(const Eigen::Ref<const Eigen::VectorXd>& w,
+                          const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
 
   const RobotModel* model_ = nullptr;
   ControllerSettings settings_;
@@ -161,8 +191,9 @@ class PathController {
   AllocationResult saturated_;
   DriveVector no_preference_;  ///< zero: the minimum-norm preference of saturation_
   InputVector u_produced_;     ///< alpha u(k)
-  DriveVector twist_;          ///< tau(k-1) / k [rad] at the joints (gear_stiffness)
-  DriveVector q1_joint_;       ///< q1_encoder(k) - twist_ [rad]
+  DriveVector held_torque_;    ///< tau(k-1) [N m] at the joints (gear_stiffness)
+  DriveVector q1_joint_;       ///< q1_encoder(k) less the twist [rad]
+  DriveVector dq1_joint_;      ///< q1'_encoder(k) less the twist's rate [rad/s]
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxState, kMaxDof> B_F_;
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxInput, kMaxDof> pinv_RtT_;
   Prediction prediction_;
@@ -172,15 +203,23 @@ class PathController {
   InputVector u_before_;
   Eigen::VectorXd u_all_;
   double Ts_ = 0.0;
-  PoseVector planned_velocity_;        ///< v_ref(k) [m/s, m/s, rad/s]
-  PoseVector planned_acceleration_;    ///< a(k-1) [m/s^2, m/s^2, rad/s^2]
-  PoseVector acceleration_change_;     ///< a(k) - a(k-1)
-  PoseVector friction_force_;          ///< FM_f of the plan's last sample [N, N, N m]
-  PoseVector friction_change_;         ///< FM_f(k) - FM_f(k-1)
-  PoseVector previous_plan_velocity_;  ///< w'(k) (the friction's)
-  DriveVector drive_velocity_, drive_velocity_next_;  ///< the plan's at w'(k), w'(k+1) [rad/s]
-  /// FM_f(k) - FM_f(k-1) into friction_change_ (drive friction), after linearize().
-  void friction_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
+  PoseVector planned_velocity_;      ///< v_ref(k) [m/s, m/s, rad/s]
+  PoseVector planned_acceleration_;  ///< a(k-1) [m/s^2, m/s^2, rad/s^2]
+  PoseVector acceleration_change_;   ///< a(k) - a(k-1)
+  // Drive friction.
+  DriveFriction friction_;
+  /// The plan's drive velocities v(k-1), v(k), v(k+1) [rad/s].
+  DriveVector drive_velocity_before_, drive_velocity_, drive_velocity_next_;
+  CoordinateVector plan_coordinates_;   ///< s at w(k+1)
+  NullSpaceBasis plan_basis_;           ///< R at w(k+1)
+  DriveVector friction_mean_;           ///< tau_f over the coming sample, its mean [N m]
+  DriveVector friction_moment_;         ///< and its first moment [N m]
+  PoseVector friction_force_;           ///< FM_f of the coming sample [N, N, N m]
+  PoseVector friction_change_;          ///< FM_f(k) - FM_f(k-1)
+  PoseVector moment_force_;             ///< G [N, N, N m]
+  StateVector known_step_;              ///< e = [Ts B_F,v G; 0] (zero without friction)
+  StateVector free_, free_next_;        ///< A^j e
+  Eigen::VectorXd w_known_, wv_known_;  ///< w, w' less the free response of e
 };
 
 }  // namespace pgpc
