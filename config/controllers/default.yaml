@@ -28,8 +28,11 @@
 #       gear_stiffness   k [N m/rad]: the drive angles are read as q1_encoder - tau(k-1) / k
 #                        (the gear's static twist, invisible to motor-side encoders)
 #       viscous_friction, coulomb_friction, coulomb_velocity  b [N m s/rad], c [N m], v_eps
-#                        [rad/s] of tau_f = b v + c tanh(v / v_eps) at the plan's velocity: the
-#                        observer predicts its change (needs the observer and tracking).
+#                        [rad/s] of tau_f = b v + c tanh(v / v_eps) at the plan's drive
+#                        velocity: a known force of the prediction (its mean and first moment
+#                        over the coming sample; the observer predicts its change), and with
+#                        gear_stiffness the twist read as (tau(k-1) - tau_f) / k and its rate
+#                        (needs the observer and tracking).
 #     The with_drives plant's drives: {gear_stiffness: 3.0e5, viscous_friction: 0.02,
 #     coulomb_friction: 0.3, coulomb_velocity: 1.0e-2} (README, issue 10).
 # config/controllers/fig*.yaml keep `criterion: paper` for the reproduction of Figs. 3-5.

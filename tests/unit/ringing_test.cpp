@@ -330,7 +330,7 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   EXPECT_LE(geared_noisy.result.summary.max_estimate_error_m,
             0.4 * noisy.result.summary.max_estimate_error_m);
   EXPECT_EQ(geared_noisy.result.summary.limit_hit_samples, 0);
-  // Measured: 12.4 um against a 2.61 um estimate error (4.7x), no limit hit, 886 sign changes at
+  // Measured: 12.0 um against a 2.60 um estimate error (4.6x), no limit hit, 892 sign changes at
   // rest: the filtered velocity halves the noise's share of the error in motion; the 2x
   // and the rest are not met (README, offset-free action).
   EXPECT_LE(geared_kalman.result.summary.max_tracking_error_m,

@@ -72,7 +72,9 @@
 //
 // Known change (extrapolate's second argument): a force the controller models itself (the
 // drive model's friction at the plan's velocity, path_controller.hpp) enters d_p as its change
-// over the step, d_p = d^ + known change (+ the trend), and is kept out of the trend's fit.
+// over the step, d_p = d^ + known change (+ the trend), and is kept out of the trend's fit. A
+// known state increment (remember's last argument: the friction's first moment over the sample)
+// is part of the prediction e(k) compares with, so d^ does not learn it.
 //
 // Tried for issue 10 and not kept (laboratory robot, default path with a 3 s dwell, lockstep;
 // README's offset-free table):
@@ -104,6 +106,11 @@
 //   rest sign changes fall (922 -> 493 at 1e-6) and go only at 1e-5, where the runs fault (a
 //   frozen encoder at 1e-6 and 1e-5: the drives stop in their friction while the model
 //   predicts motion; 866 um): the deadbeat d^ keeps answering the noise, the law no longer.
+// - The drive model's friction (with_drives without backlash, exact encoders; path_controller.hpp
+//   lists what is kept, 0.857 um): its mean over every stage's planned ramp (0.840 um) or its
+//   first moment at every stage (1.07 um) instead of the first stage's alone; the ramp started
+//   at the measured drive velocity (1.05-1.07 um: the friction's slope feeds the velocity error
+//   back); the twist's rate with tau_f' at the measured velocity (0.913 um).
 //
 // Ports: in X^(k), the model and input of sample k-1, a(k) - a(k-1); out d^ and d_p [N, N, N m]
 // (n), the filtered X^.

@@ -26,9 +26,10 @@
 // tau(k-1) the drive torques the controller's input gives: the direct design's u itself; in the
 // two-step design the minimum-norm allocation of alpha u(k-1) (17), the torque limits applied;
 // v(k) and a(k) = (v(k+1) - v(k-1)) / (2 Ts) the plan's drive velocity and acceleration (below).
-// The second line is the twist's rate, -d(tau_g / k)/dt with tau held: where a drive reverses,
-// tau_f sweeps 2c within a few ms and the motor runs ahead of the joint by up to 1e-3 rad/s
-// (0.5 mm/s at a 0.5 m link), which, read as the joint's, the observer took for a force.
+// The second line takes out the twist's rate, d(tau_g / k)/dt = -tau_f'(v) a / k with tau held:
+// where a drive reverses, tau_f sweeps 2c within a few ms and the motor's velocity leaves the
+// joint's by up to 1e-3 rad/s (0.5 mm/s at a 0.5 m link), which, read as the joint's, the
+// observer took for a force.
 // An antibacklash preload lies in the null space of R^T T and twists the drives in a direction
 // the least-squares pose of (4) does not see, so it needs no term. Measured on the laboratory
 // robot (with_drives, no backlash, exact encoders, k = 3e5 N m/rad): the estimate error
@@ -51,9 +52,10 @@
 //     the known state increment of the coming sample e = [Ts B_F,v G; 0] (B_F,v = Ts M^-1 the
 //     velocity rows of B_F), in the law's prediction (the targets less its free response
 //     A^j e, j = 0..N-1) and in the observer's.
-// Measured (as above): tracking 8.38 um with the gears alone; with the friction, 3.03 um with
-// its mean over R_q1 at the estimate, 2.69 um with R_q1 at the planned pose, 2.06 um with the
-// moment and the twist at the reading's friction, 0.86 um with the twist's rate too.
+// Measured (as above; the ideal plant 0.619 um): tracking 8.38 um with the gears alone; with the
+// friction, 3.03 um with its mean at R_q1 of the estimate, 2.69 um at the planned pose, 2.58 um
+// with the twist at the reading's friction, 2.15 um with the moment, 0.857 um with the twist's
+// rate too (README's offset-free table; disturbance_observer.hpp what was tried besides).
 //
 // Two criteria (ControllerSettings::criterion):
 //   kPaper     (9) exactly, no observer unless asked for: the reproduction of Figs. 3-5.
