@@ -15,8 +15,8 @@ following_error: {position: 0.02, orientation: 0.1, time: 0.05}   # [m], [rad], 
 # A run whose allocations hit the torque limits in more than this share of its samples fails.
 limit_hit_share: 0.05
 # Lockstep scheduling: `priority` 1..98 runs every process of a lockstep run, the recorder too, at
-# SCHED_FIFO (root or CAP_SYS_NICE): on the 2-vCPU VM 33.6x real time instead of 21.0x (security
-# on: 16.2x instead of 12.1x), but the run then takes the machine while it lasts. 0: normal.
+# SCHED_FIFO (root or CAP_SYS_NICE): on the 2-vCPU VM 33.9x real time instead of 20.7x (security
+# on: 20.1x instead of 16.4x), but the run then takes the machine while it lasts. 0: normal.
 lockstep: {priority: 0}
 dds:
   domain_id: 42
