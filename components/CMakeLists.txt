@@ -19,6 +19,19 @@ target_include_directories(pgpc_rtps_validator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 set_target_properties(pgpc_rtps_validator PROPERTIES POSITION_INDEPENDENT_CODE ON)
 pgpc_warnings(pgpc_rtps_validator)
 
+# DDS Security's session-key cache (dds/crypto_cache.*): OpenSSL and libdl only, no Fast DDS,
+# so the unit tests and the sanitizer build test it; pgpc_dds links it, and every executable that
+# links pgpc_dds defines the two OpenSSL functions libfastrtps then binds to (the header says
+# how). --undefined keeps its archive member in every such executable even if nothing else
+# referred to it.
+find_package(OpenSSL REQUIRED)
+add_library(pgpc_crypto_cache STATIC dds/crypto_cache.cpp)
+target_include_directories(pgpc_crypto_cache PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pgpc_crypto_cache PUBLIC OpenSSL::Crypto ${CMAKE_DL_LIBS})
+target_link_options(pgpc_crypto_cache INTERFACE "LINKER:--undefined=EVP_PKEY_new_mac_key")
+set_target_properties(pgpc_crypto_cache PROPERTIES POSITION_INDEPENDENT_CODE ON)
+pgpc_warnings(pgpc_crypto_cache)
+
 if(PGPC_BUILD_DDS)
   # Topic types (generated from idl/ at build time) and the shared DDS glue.
   add_subdirectory(dds)

@@ -4,10 +4,11 @@
 #             without our warning flags; its include dir is SYSTEM so its headers do not trip
 #             -Werror in our code.
 #   pgpc_dds  participant, typed endpoints, signals, logging, status, the validating UDP
-#             transport, DDS Security's crypto cache (crypto_cache.hpp). Public headers include
-#             no Fast DDS header (only the generated type headers, which need fastcdr alone);
-#             the DDS entities live behind pimpl in the .cpp files. The RTPS validator itself is pgpc_rtps_validator (components/CMakeLists.txt),
-#             built without DDS for the unit tests and the fuzzer.
+#             transport. Public headers include no Fast DDS header (only the generated type
+#             headers, which need fastcdr alone); the DDS entities live behind pimpl in the .cpp
+#             files. The RTPS validator itself is pgpc_rtps_validator, and DDS Security's
+#             session-key cache (crypto_cache.hpp) pgpc_crypto_cache (components/CMakeLists.txt),
+#             both built without DDS for the unit tests, the fuzzer and the sanitizer build.
 
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
@@ -62,16 +63,13 @@ add_library(pgpc_dds STATIC
   endpoint.cpp
   topics.cpp
   status_publisher.cpp
-  status_readers.cpp
-  crypto_cache.cpp)
+  status_readers.cpp)
 # Consumers include "dds/participant.hpp" etc., as core's headers are "robot/...".
 target_include_directories(pgpc_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # pgpc_core for config/timing_mode.hpp (TopicTraits<T>::profile); nothing of core is linked in.
-# crypto_cache.cpp defines two OpenSSL functions for libfastrtps to bind to (its header):
-# OpenSSL's own are reached with dlvsym.
-find_package(OpenSSL REQUIRED)
-target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator pgpc_core fastrtps fastcdr
-                      PRIVATE Threads::Threads OpenSSL::Crypto ${CMAKE_DL_LIBS})
+# pgpc_crypto_cache (components/CMakeLists.txt): the session-key cache libfastrtps binds to.
+target_link_libraries(pgpc_dds PUBLIC pgpc_idl pgpc_rtps_validator pgpc_crypto_cache pgpc_core
+                      fastrtps fastcdr PRIVATE Threads::Threads)
 # Debian's libfastrtps 2.9.1 is built with DDS Security, but its installed headers do not define
 # HAVE_SECURITY: without it DomainParticipantListener lacks onParticipantAuthentication and its
 # vtable would not be the library's (participant.cpp derives one).

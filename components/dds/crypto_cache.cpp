@@ -1,13 +1,16 @@
 #include "dds/crypto_cache.hpp"
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <mutex>
+#include <type_traits>
 
 #include <dlfcn.h>
+#include <link.h>
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
 #include <openssl/obj_mac.h>
@@ -41,6 +44,47 @@ bool enabled() noexcept {
   return on;
 }
 
+// The address range of libfastrtps's loaded segments (empty if it is not loaded), found once.
+struct AddressRange {
+  std::uintptr_t begin = 0;
+  std::uintptr_t end = 0;
+};
+
+int find_fastdds(dl_phdr_info* info, std::size_t, void* data) {
+  if (info->dlpi_name == nullptr || std::strstr(info->dlpi_name, "libfastrtps.so") == nullptr)
+    return 0;
+  auto* range = static_cast<AddressRange*>(data);
+  for (int i = 0; i < info->dlpi_phnum; ++i) {
+    const ElfW(Phdr)& segment = info->dlpi_phdr[i];
+    if (segment.p_type != PT_LOAD) continue;
+    const std::uintptr_t begin = info->dlpi_addr + segment.p_vaddr;
+    if (range->begin == 0 || begin < range->begin) range->begin = begin;
+    range->end = std::max(range->end, begin + segment.p_memsz);
+  }
+  return 1;
+}
+
+const AddressRange& fastdds_range() noexcept {
+  static const AddressRange range = [] {
+    AddressRange found;
+    dl_iterate_phdr(find_fastdds, &found);
+    return found;
+  }();
+  return range;
+}
+
+std::atomic<bool> serve_every_caller{false};
+
+// Whether a call that returns to `caller` is served from the cache: libfastrtps's calls only
+// (the call sequences the cache was made for), unless a test says every caller.
+bool served(const void* caller) noexcept {
+  if (!enabled()) return false;
+  if (serve_every_caller.load(std::memory_order_relaxed)) return true;
+  const auto address = reinterpret_cast<std::uintptr_t>(caller);
+  const AddressRange& range = fastdds_range();
+  return address >= range.begin && address < range.end;
+}
+
 // The longest HMAC key cached (Fast DDS's are 16 or 32 bytes); longer ones go to OpenSSL.
 constexpr int kMaxKeyBytes = 64;
 
@@ -65,6 +109,7 @@ struct Cache {
 };
 
 Cache cache;
+static_assert(std::is_trivially_destructible_v<Cache>, "the cache must outlive every caller");
 
 // FNV-1a of the key's bytes: only a filter before the constant-time comparison (which slot a
 // key is in is no secret; its bytes are compared in full).
@@ -113,6 +158,7 @@ EVP_PKEY* create_and_cache(const unsigned char* bytes, int length) noexcept {
     // Another thread cached the same key meanwhile: keep its, give this one to the caller.
     EVP_MD_CTX_free(sign_init);
     EVP_PKEY_free(key);
+    cache.misses.fetch_add(1, std::memory_order_relaxed);
     return key;
   }
   // A free slot, else the least recently used one.
@@ -143,7 +189,7 @@ EVP_PKEY* create_and_cache(const unsigned char* bytes, int length) noexcept {
 extern "C" EVP_PKEY* EVP_PKEY_new_mac_key(int type, ENGINE* engine, const unsigned char* key,
                                           int keylen) {
   if (type != EVP_PKEY_HMAC || engine != nullptr || key == nullptr || keylen <= 0 ||
-      keylen > kMaxKeyBytes || !enabled()) {
+      keylen > kMaxKeyBytes || !served(__builtin_return_address(0))) {
     const NewMacKeyFn openssl = openssl_new_mac_key();
     return openssl != nullptr ? openssl(type, engine, key, keylen) : nullptr;
   }
@@ -162,8 +208,12 @@ extern "C" EVP_PKEY* EVP_PKEY_new_mac_key(int type, ENGINE* engine, const unsign
 
 extern "C" int EVP_DigestSignInit(EVP_MD_CTX* ctx, EVP_PKEY_CTX** pctx, const EVP_MD* type,
                                   ENGINE* engine, EVP_PKEY* pkey) {
+  // A fresh context only (no digest, no pkey context yet: what Fast DDS passes), from
+  // libfastrtps.
   if (ctx != nullptr && pctx == nullptr && engine == nullptr && type != nullptr &&
-      pkey != nullptr && EVP_MD_get_type(type) == NID_sha256) {
+      pkey != nullptr && EVP_MD_get_type(type) == NID_sha256 &&
+      EVP_MD_CTX_get0_md(ctx) == nullptr && EVP_MD_CTX_get_pkey_ctx(ctx) == nullptr &&
+      served(__builtin_return_address(0))) {
     std::lock_guard<std::mutex> lock(cache.mutex);
     for (const Slot& slot : cache.slots) {
       if (slot.key != pkey || slot.sign_init == nullptr) continue;
@@ -183,13 +233,18 @@ namespace pgpc::dds {
 
 CryptoCacheCounts crypto_cache_counts() noexcept {
   CryptoCacheCounts counts;
-  counts.active = enabled() && dlsym(RTLD_DEFAULT, "EVP_PKEY_new_mac_key") ==
-                                   reinterpret_cast<void*>(&EVP_PKEY_new_mac_key);
+  counts.exported =
+      dlsym(RTLD_DEFAULT, "EVP_PKEY_new_mac_key") == reinterpret_cast<void*>(&EVP_PKEY_new_mac_key);
+  counts.active = enabled() && counts.exported && fastdds_range().end != 0;
   counts.hits = cache.hits.load(std::memory_order_relaxed);
   counts.misses = cache.misses.load(std::memory_order_relaxed);
   counts.evictions = cache.evictions.load(std::memory_order_relaxed);
   counts.copied_inits = cache.copied_inits.load(std::memory_order_relaxed);
   return counts;
+}
+
+void crypto_cache_serve_every_caller(bool on) noexcept {
+  serve_every_caller.store(on, std::memory_order_relaxed);
 }
 
 }  // namespace pgpc::dds

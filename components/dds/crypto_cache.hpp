@@ -6,7 +6,7 @@
 // session id) through OpenSSL 3's EVP_PKEY_new_mac_key, EVP_DigestSignInit and two
 // EVP_DigestSignFinal (the length, then the MAC). OpenSSL 3.0 builds a provider key and fetches
 // the HMAC signature and key management by name each time, and the second final duplicates the
-// context: 5.7 us per derivation on this machine, 57 % of a secure process's instructions by
+// context: 5.3 us per derivation on this machine, 57 % of a secure process's instructions by
 // callgrind (deploy/README.md, "What protection costs").
 //
 // This file defines those OpenSSL functions in every executable that links pgpc_dds.
@@ -22,11 +22,16 @@
 //     initialisation would have left, marked EVP_MD_CTX_FLAG_FINALISE: its final is computed in
 //     place instead of on a duplicate, so the context takes no update after its MAC (Fast DDS
 //     asks for the length, then the MAC, then frees it).
-//   - Anything else (another key type, an engine, a digest, an RSA or EC signing key) goes to
-//     OpenSSL's own function (dlvsym RTLD_NEXT).
-// The MAC is the same bytes (tests/integration/dds_crypto_cache_test.cpp checks it against
-// OpenSSL's one-shot HMAC); a derivation costs 0.6 us instead of 5.7 us
-// (tests/benchmark/dds_bench.cpp).
+//   - Anything else goes to OpenSSL's own function (dlvsym RTLD_NEXT): another key type, an
+//     engine, a digest, an RSA or EC signing key, a context already in use, and every call that
+//     does not come from libfastrtps (the return address outside its loaded segments, found
+//     once with dl_iterate_phdr). The cache is made for Fast DDS's two call sequences
+//     (AESGCMGMAC_Transform::compute_sessionkey and AESGCMGMAC_KeyFactory: a fresh context,
+//     the length, the MAC, free); another caller's rolling MAC on a FINALISE context would
+//     come out wrong, so no other caller gets it.
+// The MAC is the same bytes (tests/unit/crypto_cache_test.cpp checks it against OpenSSL's
+// one-shot HMAC); a derivation costs 0.6 us instead of 5.3 us (tests/benchmark/dds_bench.cpp,
+// one key that always hits: the best case).
 //
 // Not done: the AES-GCM ciphers. Fast DDS passes OpenSSL's legacy EVP_aes_256_gcm(), for which
 // OpenSSL 3 fetches the provider's cipher at every init (about 0.4 us of a 0.9 us encryption).
@@ -39,10 +44,13 @@
 // compared in constant time (CRYPTO_memcmp) and wiped on eviction (EVP_PKEY_free cleanses HMAC
 // keys). A master key then lives in the process until it is evicted or the process exits,
 // where Fast DDS would have dropped its own copy when the peer left: the same process holds
-// the peers' live keys anyway, so nothing that can read one cannot read the other. Storage is
-// constant-initialised and never destroyed, so Fast DDS threads still decoding during exit
-// find it. PGPC_CRYPTO_CACHE=0 in the environment switches all of it off (every call then goes
-// to OpenSSL), for a measurement or a suspicion.
+// the peers' live keys anyway, so nothing that can read one cannot read the other. Fast DDS's
+// key factory also creates one key per handshake that is never used again; those count as
+// misses and age out. Storage is constant-initialised and never destroyed, so a Fast DDS thread
+// still decoding during exit finds it; a hit then still works, a miss after OpenSSL's own
+// atexit cleanup crashes in OpenSSL as it would without the cache. PGPC_CRYPTO_CACHE=0 in the
+// environment switches all of it off (every call then goes to OpenSSL), for a measurement or a
+// suspicion.
 
 #include <cstddef>
 #include <cstdint>
@@ -52,9 +60,10 @@ namespace pgpc::dds {
 inline constexpr std::size_t kSessionKeySlots = 128;
 
 struct CryptoCacheCounts {
-  /// Whether the dynamic linker bound EVP_PKEY_new_mac_key to this file's definition (false in
-  /// an executable that does not export it, e.g. linked with -Wl,--exclude-libs) and the cache
-  /// is not switched off by PGPC_CRYPTO_CACHE=0.
+  /// Whether the dynamic linker binds EVP_PKEY_new_mac_key to this file's definition (false in
+  /// an executable that does not export it, e.g. linked with -Wl,--exclude-libs).
+  bool exported = false;
+  /// exported, libfastrtps loaded, and not switched off by PGPC_CRYPTO_CACHE=0.
   bool active = false;
   std::uint64_t hits = 0;          ///< HMAC keys returned from the cache
   std::uint64_t misses = 0;        ///< HMAC keys created (and cached)
@@ -64,5 +73,9 @@ struct CryptoCacheCounts {
 
 /// The cache's figures since the process started (stats files report them under security).
 CryptoCacheCounts crypto_cache_counts() noexcept;
+
+/// For the tests and the benchmark of this file, which call the two functions themselves:
+/// serve every caller, not only libfastrtps (default off).
+void crypto_cache_serve_every_caller(bool on) noexcept;
 
 }  // namespace pgpc::dds

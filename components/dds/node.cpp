@@ -625,11 +625,12 @@ void Node::write_stats(int exit_code) const {
                                        ", \"dropped_by_reason\": {" + by_reason + "}}");
   }
   if (deploy_.security.enabled) {
-    // What the crypto plugin asked OpenSSL for and got made once (dds/crypto_cache.hpp).
+    // The session keys the crypto plugin derived once per key (dds/crypto_cache.hpp).
     const dds::CryptoCacheCounts crypto = dds::crypto_cache_counts();
-    out.add_json("crypto_cache", std::string("{\"active\": ") + (crypto.active ? "true" : "false") +
-                                     ", \"hits\": " + count(crypto.hits) +
-                                     ", \"misses\": " + count(crypto.misses) +
+    const auto flag = [](bool on) { return on ? "true" : "false"; };
+    out.add_json("crypto_cache", std::string("{\"active\": ") + flag(crypto.active) +
+                                     ", \"exported\": " + flag(crypto.exported) + ", \"hits\": " +
+                                     count(crypto.hits) + ", \"misses\": " + count(crypto.misses) +
                                      ", \"evictions\": " + count(crypto.evictions) +
                                      ", \"copied_inits\": " + count(crypto.copied_inits) + "}");
   }

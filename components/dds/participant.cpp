@@ -247,7 +247,7 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
       log_warn(
           "DDS Security: the crypto cache is off (PGPC_CRYPTO_CACHE=0, or this executable does "
           "not export it): every protected message received derives its session keys again, "
-          "about 6 us each (dds/crypto_cache.hpp)");
+          "about 5 us each (dds/crypto_cache.hpp)");
     }
   }
 

@@ -31,6 +31,6 @@ set_tests_properties(UdpChain.RunsThreeProcessesAndWritesValidJson PROPERTIES
 # DDS Security's session-key derivation with and without the crypto cache (dds/crypto_cache.hpp).
 find_package(OpenSSL REQUIRED)
 add_executable(dds_bench dds_bench.cpp)
-target_link_libraries(dds_bench PRIVATE pgpc_dds OpenSSL::Crypto benchmark::benchmark
+target_link_libraries(dds_bench PRIVATE pgpc_crypto_cache benchmark::benchmark
                       ${CMAKE_DL_LIBS})
 pgpc_warnings(dds_bench)

@@ -12,6 +12,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "dds/crypto_cache.hpp"
+
 namespace {
 
 using NewMacKeyFn = EVP_PKEY* (*)(int, ENGINE*, const unsigned char*, int);
@@ -33,6 +35,8 @@ Functions functions(bool cached) {
 /// cached: 0 OpenSSL's functions (what Fast DDS does without the cache), 1 the cache's.
 void SessionKeyDerivation(benchmark::State& state) {
   const Functions f = functions(state.range(0) != 0);
+  // This binary's calls stand for libfastrtps's (the cache serves only those otherwise).
+  pgpc::dds::crypto_cache_serve_every_caller(state.range(0) != 0);
   if (f.new_mac_key == nullptr || f.digest_sign_init == nullptr) {
     state.SkipWithError("OpenSSL's EVP_PKEY_new_mac_key / EVP_DigestSignInit not found");
     return;

@@ -1,5 +1,4 @@
 find_package(Threads REQUIRED)
-find_package(OpenSSL REQUIRED)
 
 # Integration tests over real loopback DDS. Domain ids: the dds_* tests use 100-109 (one
 # per test case, so they may run in parallel), but dds_secure_rtps_test 154-156 and
@@ -7,7 +6,7 @@ find_package(OpenSSL REQUIRED)
 # integration tests use other ranges.
 file(GLOB PGPC_DDS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dds_*_test.cpp)
 add_executable(pgpc_dds_tests ${PGPC_DDS_TESTS})
-target_link_libraries(pgpc_dds_tests PRIVATE pgpc_dds pgpc_run pgpc_test_support OpenSSL::Crypto GTest::gtest
+target_link_libraries(pgpc_dds_tests PRIVATE pgpc_dds pgpc_run pgpc_test_support GTest::gtest
                       GTest::gmock GTest::gtest_main)
 # The recorder's table and the controller's reference ring, tested on their own.
 target_sources(pgpc_dds_tests PRIVATE ${PROJECT_SOURCE_DIR}/components/recorder/sample_table.cpp)

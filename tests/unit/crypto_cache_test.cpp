@@ -1,9 +1,10 @@
 // The crypto cache (dds/crypto_cache.hpp): the calls Fast DDS 2.9 makes to derive a session key
 // give OpenSSL's HMAC-SHA256 whether the key is cached or not, for every key, past the cache's
-// capacity, and from several threads; other uses of those functions go to OpenSSL. That
-// libfastrtps binds to the cache in the
-// real processes is checked by the lockstep cases (support/lockstep_check.cpp: every process's
-// crypto_cache figures).
+// capacity, for a key evicted while held, and from several threads evicting; other uses of
+// those functions, and every call from outside libfastrtps, go to OpenSSL. The cases that play
+// Fast DDS serve this binary's calls (crypto_cache_serve_every_caller); that libfastrtps binds
+// to the cache in the real processes is checked by the lockstep cases
+// (support/lockstep_check.cpp: every secure process's crypto_cache figures).
 
 #include "dds/crypto_cache.hpp"
 
@@ -64,12 +65,19 @@ std::vector<unsigned char> bytes(std::size_t n, std::uint32_t seed) {
   return out;
 }
 
-TEST(CryptoCache, IsActiveInAnExecutableThatLinksIt) {
-  EXPECT_TRUE(crypto_cache_counts().active)
+// Plays Fast DDS: this binary's calls are served as libfastrtps's would be.
+class CryptoCache : public ::testing::Test {
+ protected:
+  void SetUp() override { crypto_cache_serve_every_caller(true); }
+  void TearDown() override { crypto_cache_serve_every_caller(false); }
+};
+
+TEST_F(CryptoCache, IsExportedByAnExecutableThatLinksIt) {
+  EXPECT_TRUE(crypto_cache_counts().exported)
       << "EVP_PKEY_new_mac_key is not this executable's: libfastrtps would bypass the cache";
 }
 
-TEST(CryptoCache, AHitGivesTheSameMacAsOpenSsl) {
+TEST_F(CryptoCache, AHitGivesTheSameMacAsOpenSsl) {
   for (const std::size_t key_bytes : {16u, 32u}) {
     const auto key = bytes(key_bytes, 1000 + static_cast<std::uint32_t>(key_bytes));
     const auto data = bytes(46, 7);
@@ -88,7 +96,7 @@ TEST(CryptoCache, AHitGivesTheSameMacAsOpenSsl) {
   }
 }
 
-TEST(CryptoCache, KeysThatDifferInOneByteAreNotConfused) {
+TEST_F(CryptoCache, KeysThatDifferInOneByteAreNotConfused) {
   const auto data = bytes(46, 9);
   auto key = bytes(32, 5);
   const Mac first = fastdds_sequence(key, data);
@@ -98,7 +106,7 @@ TEST(CryptoCache, KeysThatDifferInOneByteAreNotConfused) {
   EXPECT_EQ(second, one_shot(key, data));
 }
 
-TEST(CryptoCache, PastItsCapacityEvictsAndStaysExact) {
+TEST_F(CryptoCache, PastItsCapacityEvictsAndStaysExact) {
   const CryptoCacheCounts before = crypto_cache_counts();
   const auto data = bytes(46, 11);
   const auto hot = bytes(32, 424242);
@@ -114,7 +122,49 @@ TEST(CryptoCache, PastItsCapacityEvictsAndStaysExact) {
   EXPECT_LE(after.misses - before.misses, keys + 1) << "the hot key was evicted";
 }
 
-TEST(CryptoCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
+TEST_F(CryptoCache, AKeyEvictedWhileHeldStillSignsRight) {
+  const auto key = bytes(32, 8080);
+  const auto data = bytes(46, 8081);
+  EVP_PKEY* held = EVP_PKEY_new_mac_key(EVP_PKEY_HMAC, nullptr, key.data(), 32);
+  ASSERT_NE(held, nullptr);
+  for (std::size_t i = 0; i < 2 * kSessionKeySlots; ++i) {
+    const auto other = bytes(32, 20000 + static_cast<std::uint32_t>(i));
+    fastdds_sequence(other, data);
+  }
+  const CryptoCacheCounts before = crypto_cache_counts();
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  ASSERT_EQ(EVP_DigestSignInit(ctx, nullptr, EVP_sha256(), nullptr, held), 1);
+  EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits)
+      << "an evicted key's initialisation came from the cache";
+  ASSERT_EQ(EVP_DigestSignUpdate(ctx, data.data(), data.size()), 1);
+  Mac mac{};
+  std::size_t size = mac.size();
+  ASSERT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  EXPECT_EQ(mac, one_shot(key, data));
+  EVP_MD_CTX_free(ctx);
+  EVP_PKEY_free(held);
+}
+
+TEST_F(CryptoCache, AContextAlreadyInUseIsInitialisedByOpenSsl) {
+  const auto key = bytes(32, 6060);
+  const auto data = bytes(46, 6061);
+  fastdds_sequence(key, data);  // cached
+  EVP_PKEY* pkey = EVP_PKEY_new_mac_key(EVP_PKEY_HMAC, nullptr, key.data(), 32);
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  ASSERT_EQ(EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr), 1);  // a digest set: not fresh
+  const CryptoCacheCounts before = crypto_cache_counts();
+  ASSERT_EQ(EVP_DigestSignInit(ctx, nullptr, EVP_sha256(), nullptr, pkey), 1);
+  EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits);
+  ASSERT_EQ(EVP_DigestSignUpdate(ctx, data.data(), data.size()), 1);
+  Mac mac{};
+  std::size_t size = mac.size();
+  ASSERT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  EXPECT_EQ(mac, one_shot(key, data));
+  EVP_MD_CTX_free(ctx);
+  EVP_PKEY_free(pkey);
+}
+
+TEST_F(CryptoCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
   const auto key = bytes(32, 77);
   const auto data = bytes(46, 78);
   fastdds_sequence(key, data);  // cached
@@ -126,11 +176,11 @@ TEST(CryptoCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
       << "a SHA-512 initialisation was answered from the SHA-256 context";
 
   // Not an HMAC key: OpenSSL's own EVP_PKEY_new_mac_key, whatever it makes of it.
-  const CryptoCacheCounts before_cmac = crypto_cache_counts();
+  const CryptoCacheCounts before_rsa = crypto_cache_counts();
   EVP_PKEY_free(EVP_PKEY_new_mac_key(EVP_PKEY_RSA, nullptr, key.data(), 32));
-  const CryptoCacheCounts after_cmac = crypto_cache_counts();
-  EXPECT_EQ(after_cmac.misses, before_cmac.misses);
-  EXPECT_EQ(after_cmac.hits, before_cmac.hits);
+  const CryptoCacheCounts after_rsa = crypto_cache_counts();
+  EXPECT_EQ(after_rsa.misses, before_rsa.misses);
+  EXPECT_EQ(after_rsa.hits, before_rsa.hits);
 
   // A signing key (what PKI-DH authentication signs with): OpenSSL's EVP_DigestSignInit, and
   // the signature verifies.
@@ -152,17 +202,22 @@ TEST(CryptoCache, OtherDigestsAndKeyTypesGoToOpenSsl) {
   EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits);
 }
 
-TEST(CryptoCache, ThreadsDerivingWithSharedKeysAllGetOpenSslsMac) {
+TEST_F(CryptoCache, ThreadsDerivingAndEvictingAllGetOpenSslsMac) {
+  // More keys than slots, so that threads evict while others copy; every key creation is
+  // counted once, as a hit or a miss (a twin insert too).
   constexpr int kThreads = 4;
-  constexpr int kRounds = 500;
+  constexpr int kRounds = 600;
+  const std::size_t key_count = kSessionKeySlots + kSessionKeySlots / 2 + 108;
   std::vector<std::vector<unsigned char>> keys;
-  for (std::uint32_t k = 0; k < 6; ++k) keys.push_back(bytes(32, 9000 + k));
+  for (std::size_t k = 0; k < key_count; ++k)
+    keys.push_back(bytes(32, 90000 + static_cast<std::uint32_t>(k)));
+  const CryptoCacheCounts before = crypto_cache_counts();
   std::vector<int> wrong(kThreads, 0);
   std::vector<std::thread> threads;
   for (int t = 0; t < kThreads; ++t) {
     threads.emplace_back([&, t] {
       for (int r = 0; r < kRounds; ++r) {
-        const auto& key = keys[static_cast<std::size_t>(r + t) % keys.size()];
+        const auto& key = keys[static_cast<std::size_t>(r * 7 + t * 31) % keys.size()];
         const auto data = bytes(46, static_cast<std::uint32_t>(t * kRounds + r));
         if (fastdds_sequence(key, data) != one_shot(key, data))
           ++wrong[static_cast<std::size_t>(t)];
@@ -172,6 +227,41 @@ TEST(CryptoCache, ThreadsDerivingWithSharedKeysAllGetOpenSslsMac) {
   for (auto& thread : threads) thread.join();
   for (int t = 0; t < kThreads; ++t)
     EXPECT_EQ(wrong[static_cast<std::size_t>(t)], 0) << "thread " << t;
+  const CryptoCacheCounts after = crypto_cache_counts();
+  EXPECT_EQ((after.hits - before.hits) + (after.misses - before.misses),
+            static_cast<std::uint64_t>(kThreads * kRounds));
+  EXPECT_GT(after.evictions, before.evictions) << "no eviction ran beside the copies";
+}
+
+// Without the fixture: a call from this binary is not libfastrtps's, so it is OpenSSL's, and a
+// context reused for a rolling MAC (which the cache's FINALISE copies would break) works.
+TEST(CryptoCacheCallers, CallsFromOutsideLibfastrtpsGoToOpenSsl) {
+  const auto key = bytes(32, 4040);
+  const auto first = bytes(46, 4041);
+  const auto second = bytes(46, 4042);
+  const CryptoCacheCounts before = crypto_cache_counts();
+  EXPECT_EQ(fastdds_sequence(key, first), one_shot(key, first));
+  EVP_PKEY* pkey = EVP_PKEY_new_mac_key(EVP_PKEY_HMAC, nullptr, key.data(), 32);
+  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  Mac mac{};
+  std::size_t size = mac.size();
+  ASSERT_EQ(EVP_DigestSignInit(ctx, nullptr, EVP_sha256(), nullptr, pkey), 1);
+  ASSERT_EQ(EVP_DigestSignUpdate(ctx, first.data(), first.size()), 1);
+  ASSERT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  EXPECT_EQ(mac, one_shot(key, first));
+  // Rolling on: more data after the first MAC, the MAC of both.
+  std::vector<unsigned char> both = first;
+  both.insert(both.end(), second.begin(), second.end());
+  ASSERT_EQ(EVP_DigestSignUpdate(ctx, second.data(), second.size()), 1);
+  size = mac.size();
+  ASSERT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  EXPECT_EQ(mac, one_shot(key, both));
+  EVP_MD_CTX_free(ctx);
+  EVP_PKEY_free(pkey);
+  const CryptoCacheCounts after = crypto_cache_counts();
+  EXPECT_EQ(after.hits, before.hits);
+  EXPECT_EQ(after.misses, before.misses);
+  EXPECT_EQ(after.copied_inits, before.copied_inits);
 }
 
 }  // namespace
