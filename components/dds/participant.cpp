@@ -275,6 +275,13 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
   // two UDP sends per DriveCommand with two readers), so every receiver decrypted it twice.
   // Reliable samples went over SHM only; lockstep showed no measurable difference over UDP
   // (deploy/README.md, "Transport").
+  if (options.transport == Transport::kShm && options.security) {
+    log_info(
+        "DDS Security: transport shm keeps to UDP on %s (data sharing is refused under "
+        "protection, and SHM beside UDP made every best-effort sample arrive twice; "
+        "deploy/README.md, \"Transport\")",
+        options.interfaces.empty() ? "every interface" : options.interfaces.front().c_str());
+  }
   if (options.transport == Transport::kShm && !options.security) {
     auto shm = std::make_shared<rtps::SharedMemTransportDescriptor>();
     // RTPSParticipantImpl's built-in SHM: twice the larger socket buffer (0: its 512 KiB
@@ -423,8 +430,11 @@ std::string ParticipantImpl::where() const {
   std::string udp;
   for (const std::string& address : options.interfaces) udp += (udp.empty() ? "" : ",") + address;
   return "domain " + std::to_string(options.domain_id) + ", profiles " + options.qos_file +
-         ", transport " + to_string(options.transport) + ", UDP on " +
-         (udp.empty() ? std::string("every interface") : udp) +
+         ", transport " + to_string(options.transport) +
+         (options.transport == Transport::kShm && options.security
+              ? std::string(" (UDP only under DDS Security)")
+              : std::string()) +
+         ", UDP on " + (udp.empty() ? std::string("every interface") : udp) +
          (options.security ? ", DDS Security with " + options.security->identity_certificate
                            : std::string(", DDS Security off"));
 }

@@ -70,14 +70,16 @@ class LoopObserver {
   LoopObserver(const LoopObserver&) = delete;
   LoopObserver& operator=(const LoopObserver&) = delete;
 
-  /// Waits until `name` reported `state`; its status then, or nullopt on timeout.
+  /// Waits until `name` reported `state` in a status stamped after `after_ns`; its status
+  /// then, or nullopt on timeout.
   std::optional<ComponentStatus> wait_for_state(const std::string& name, ComponentState state,
-                                                std::chrono::milliseconds timeout) {
+                                                std::chrono::milliseconds timeout,
+                                                std::int64_t after_ns = 0) {
     std::unique_lock<std::mutex> lock(mutex_);
     std::optional<ComponentStatus> found;
     changed_.wait_for(lock, timeout, [&] {
       for (const ComponentStatus& s : history_) {
-        if (s.name().to_string() == name && s.state() == state) {
+        if (s.name().to_string() == name && s.state() == state && s.stamp_ns() > after_ns) {
           found = s;
           return true;
         }
@@ -169,8 +171,12 @@ TEST(ControllerKill, PlantGoesToZeroTorqueAndTheLauncherNamesTheDeadController) 
                            << " in its command line";
   ASSERT_GT(observer.commands_seen(), 0u) << "no DriveCommand before the kill";
   // The premise: the loop ran cleanly up to the kill. A watchdog trip before it means the
-  // machine could not keep the loop in real time (see the plant's deadline misses).
-  if (const auto early = observer.wait_for_state("plant_simulator", STATE_FAULT, 0ms)) {
+  // machine could not keep the loop in real time (see the plant's deadline misses). Only the
+  // statuses since the plant reported RUNNING count: a start attempt that faulted before
+  // anything moved (a stalled DDS Security handshake; the launcher starts the run again,
+  // deploy/README.md) is not this run.
+  if (const auto early =
+          observer.wait_for_state("plant_simulator", STATE_FAULT, 0ms, running->stamp_ns())) {
     FAIL() << "the plant was in FAULT before the controller was killed, "
            << static_cast<double>(dds::monotonic_ns() - early->stamp_ns()) * 1e-6
            << " ms before: " << early->fault().to_string() << " (deadline misses so far "
@@ -179,7 +185,8 @@ TEST(ControllerKill, PlantGoesToZeroTorqueAndTheLauncherNamesTheDeadController) 
   const std::int64_t kill_ns = dds::monotonic_ns();
   ASSERT_EQ(::kill(controller, SIGKILL), 0);
 
-  const auto fault = observer.wait_for_state("plant_simulator", STATE_FAULT, 5s);
+  const auto fault =
+      observer.wait_for_state("plant_simulator", STATE_FAULT, 5s, running->stamp_ns());
   const auto launcher_status = launcher->wait_for(30s);
   const auto [last_command_ns, last_command_sample] = observer.last_command();
   const std::string output = read_text_file(dir.file("launcher.log"));
