@@ -388,12 +388,14 @@ TEST(PathController, StepAllocatesNothing) {
   const RobotModel model = load_shipped_robot("planar_4rrr");
   // Every solver, both designs; the paper criterion with smoothing (the structured law carries
   // u_{j-1} in its state) and the tracking criterion with the observer (velocity rows), with its
-  // acceleration trend and in its Kalman form.
+  // acceleration trend, its force trend (alone and with a drive model: its friction hold) and in
+  // its Kalman form.
   for (const Design design : {Design::kTwoStep, Design::kDirect}) {
     for (const Solver solver :
          {Solver::kClassical, Solver::kSquareRoot, Solver::kSquareRootDense}) {
-      // paper; tracking with the trend; Kalman form; the trend with a drive model
-      for (const int variant : {0, 1, 2, 3}) {
+      // paper; tracking with the acceleration trend; Kalman form; the force trend with a drive
+      // model; the force trend
+      for (const int variant : {0, 1, 2, 3, 4}) {
         const Criterion criterion = variant == 0 ? Criterion::kPaper : Criterion::kTracking;
         ControllerSettings cs;
         cs.design = design;
@@ -401,7 +403,8 @@ TEST(PathController, StepAllocatesNothing) {
         cs.criterion = criterion;
         cs.law.smoothing = criterion == Criterion::kPaper ? 1e-6 : 0.0;
         cs.observer.enabled = criterion == Criterion::kTracking;
-        cs.observer.acceleration_trend = variant == 1 || variant == 3;
+        cs.observer.acceleration_trend = variant == 1;
+        cs.observer.force_trend = variant == 3 || variant == 4;
         if (variant == 3) {
           cs.gear_stiffness = 3e5;
           cs.viscous_friction = 0.02;

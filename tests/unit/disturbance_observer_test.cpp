@@ -1,7 +1,9 @@
 // The disturbance observer (control/disturbance_observer.hpp) on exact linear models.
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -241,6 +243,66 @@ TEST(DisturbanceObserver, AnAccelerationTrendPredictsAnInertiaErrorAndAddsNothin
   EXPECT_TRUE(trend.extrapolate(Eigen::VectorXd::Zero(1)).isApprox(trend.disturbance(), 0.0));
 }
 
+/// The force trend on a plant `plant_mass` / `mass` times the model's: u(k) = plant_mass a(k),
+/// a(k) = sin(k Ts 2 pi); the force the model lacks is D u, D = mass / plant_mass - 1. Returns
+/// the largest |d_p - D u| from k = 100 on; `hold` holds every pair.
+double run_force_trend(DisturbanceObserver& observer, double mass, double plant_mass, bool hold) {
+  const double Ts = 0.01;
+  const DiscreteModel m = double_integrator(1, Ts, mass);
+  StateVector X = StateVector::Zero(2);
+  double error = 0.0;
+  for (int k = 0; k < 300; ++k) {
+    const Eigen::VectorXd u =
+        Eigen::VectorXd::Constant(1, plant_mass * std::sin(2.0 * 3.141592653589793 * k * Ts));
+    const Eigen::VectorXd lacking = (mass / plant_mass - 1.0) * u;
+    observer.extrapolate(Eigen::VectorXd::Zero(1));
+    observer.apply_force(u, hold);
+    if (k >= 100) error = std::max(error, std::abs(observer.predicted_force()(0) - lacking(0)));
+    observer.remember(m, m.B, X, u);
+    X = step(m, X, u, lacking);
+    EXPECT_TRUE(observer.update(X));
+  }
+  return error;
+}
+
+TEST(DisturbanceObserver, AForceTrendFindsAMassErrorFromTheAppliedForce) {
+  // A plant 30 % heavier than the model: D = 2 / 2.6 - 1 = -0.231, within kMaxForceGain.
+  // The pairs are exact here: with a negligible prior (eps) the fit is D itself.
+  const double mass = 2.0, plant_mass = 2.6;
+  ObserverSettings settings;
+  settings.force_trend = true;
+  settings.force_trend_regularisation = 1e-9;
+  DisturbanceObserver plain, trend, held;
+  plain.configure(1, ObserverSettings{}, 0.01);
+  trend.configure(1, settings, 0.01);
+  held.configure(1, settings, 0.01);
+  const double plain_error = run_force_trend(plain, mass, plant_mass, false);
+  const double trend_error = run_force_trend(trend, mass, plant_mass, false);
+  EXPECT_NEAR(trend.force_gain()(0, 0), mass / plant_mass - 1.0, 1e-6);
+  EXPECT_LT(trend_error, 0.01 * plain_error);
+  // Held at every sample the fit learns nothing: d_p is the deadbeat d^ (the plain error).
+  const double held_error = run_force_trend(held, mass, plant_mass, true);
+  EXPECT_EQ(held.force_gain()(0, 0), 0.0);
+  EXPECT_NEAR(held_error, plain_error, 1e-9 * plain_error);
+}
+
+TEST(DisturbanceObserver, TheForceTrendIsBoundedAtAMassErrorItMayBelieve) {
+  // Twice the model's mass (D = -0.5): the fit stops at -kMaxForceGain.
+  ObserverSettings settings;
+  settings.force_trend = true;
+  DisturbanceObserver trend;
+  trend.configure(1, settings, 0.01);
+  run_force_trend(trend, 2.0, 4.0, false);
+  EXPECT_EQ(trend.force_gain()(0, 0), -kMaxForceGain);
+  // One trend or the other, and not with the Kalman form.
+  settings.acceleration_trend = true;
+  EXPECT_THROW(trend.configure(1, settings, 0.01), std::invalid_argument);
+  settings.acceleration_trend = false;
+  settings.velocity_noise = 1e-3;
+  settings.disturbance_noise = 0.05;
+  EXPECT_THROW(trend.configure(1, settings, 0.01), std::invalid_argument);
+}
+
 TEST(DisturbanceObserver, UpdateAllocatesNothing) {
   if (!test::malloc_counting_available()) GTEST_SKIP() << "malloc counting unavailable";
   const DiscreteModel m = double_integrator(3, 0.01, 1.0);
@@ -261,6 +323,10 @@ TEST(DisturbanceObserver, UpdateAllocatesNothing) {
   trend.configure(3, ts, 0.01);
   const Eigen::Vector3d change(0.01, -0.02, 0.03);
   const StateVector noisy = X + StateVector::Constant(6, 1e-6);
+  ObserverSettings fs;
+  fs.force_trend = true;
+  DisturbanceObserver force;
+  force.configure(3, fs, 0.01);
   test::MallocCounter counter;
   for (int k = 0; k < 5; ++k) {
     observer.remember(m, m.B, X, u);
@@ -271,6 +337,10 @@ TEST(DisturbanceObserver, UpdateAllocatesNothing) {
     trend.remember(m, m.B, X, u);
     trend.update(k % 2 == 0 ? X : noisy);
     trend.extrapolate(change);
+    force.extrapolate(change);
+    force.apply_force(k % 2 == 0 ? u : 2.0 * u, k == 3);
+    force.remember(m, m.B, X, u);
+    force.update(k % 2 == 0 ? X : noisy);
   }
   EXPECT_EQ(counter.count(), 0u);
 }

@@ -77,10 +77,24 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
       c.gpc.observer.trend_memory = o.positive("trend_memory", c.gpc.observer.trend_memory);
       c.gpc.observer.trend_regularisation =
           o.positive("trend_regularisation", c.gpc.observer.trend_regularisation);
-    } else {
-      for (const char* key : {"trend_memory", "trend_regularisation"}) {
-        if (o.has(key)) o.fail(key, "only used with acceleration_trend: true");
+    } else if (o.has("trend_regularisation")) {
+      o.fail("trend_regularisation", "only used with acceleration_trend: true");
+    }
+    // The force trend (disturbance_observer.hpp): one trend or the other.
+    c.gpc.observer.force_trend = o.boolean("force_trend", c.gpc.observer.force_trend);
+    if (c.gpc.observer.force_trend) {
+      if (c.gpc.observer.acceleration_trend) {
+        o.fail("force_trend", "not with acceleration_trend: true (one trend or the other)");
       }
+      c.gpc.observer.trend_memory = o.positive("trend_memory", c.gpc.observer.trend_memory);
+      c.gpc.observer.force_trend_regularisation =
+          o.positive("force_trend_regularisation", c.gpc.observer.force_trend_regularisation);
+    } else if (o.has("force_trend_regularisation")) {
+      o.fail("force_trend_regularisation", "only used with force_trend: true");
+    }
+    if (!c.gpc.observer.acceleration_trend && !c.gpc.observer.force_trend &&
+        o.has("trend_memory")) {
+      o.fail("trend_memory", "only used with acceleration_trend or force_trend: true");
     }
     // The Kalman form (disturbance_observer.hpp): the encoders' velocity noise at the joint
     // (their datasheet) and how fast the disturbance may change.
@@ -100,6 +114,9 @@ ControllerConfig load_controller_config(const std::string& file, const RobotMode
       // (measured: 406 um against 28 um without the trend, with_drives without backlash).
       if (c.gpc.observer.acceleration_trend) {
         o.fail("acceleration_trend", "not with the Kalman form (velocity_noise)");
+      }
+      if (c.gpc.observer.force_trend) {
+        o.fail("force_trend", "not with the Kalman form (velocity_noise)");
       }
     }
     o.finish();

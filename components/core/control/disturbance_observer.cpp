@@ -58,6 +58,20 @@ void DisturbanceObserver::configure(int dof, const ObserverSettings& settings, d
   if (settings.acceleration_trend && !(settings.trend_regularisation > 0.0)) {
     throw std::invalid_argument("observer.trend_regularisation: must be > 0");
   }
+  if (settings.force_trend) {
+    if (settings.acceleration_trend) {
+      throw std::invalid_argument("observer.force_trend: not with acceleration_trend");
+    }
+    if (settings.kalman()) {
+      throw std::invalid_argument("observer.force_trend: not with the Kalman form");
+    }
+    if (!(settings.trend_memory > 0.0 && Ts > 0.0)) {
+      throw std::invalid_argument("observer.trend_memory: must be > 0");
+    }
+    if (!(settings.force_trend_regularisation > 0.0)) {
+      throw std::invalid_argument("observer.force_trend_regularisation: must be > 0");
+    }
+  }
   if (!(settings.velocity_noise >= 0.0 && settings.disturbance_noise >= 0.0)) {
     throw std::invalid_argument("observer: the sensor and disturbance noises must be >= 0");
   }
@@ -94,6 +108,11 @@ void DisturbanceObserver::configure(int dof, const ObserverSettings& settings, d
   S_aa_.setZero(n_, n_);
   S_da_.setZero(n_, n_);
   regularised_.setZero(n_, n_);
+  applied_force_.setZero(n_);
+  force_change_.setZero(n_);
+  S_ff_.setZero(n_);
+  S_df_.setZero(n_);
+  force_gain_.setZero(n_, n_);
   beta_ = std::exp(-Ts / settings.trend_memory);
   reset();
 }
@@ -108,6 +127,12 @@ void DisturbanceObserver::reset() noexcept {
   S_aa_.setZero();
   S_da_.setZero();
   innovation_.setZero();
+  applied_force_.setZero();
+  force_change_.setZero();
+  S_ff_.setZero();
+  S_df_.setZero();
+  force_gain_.setZero();
+  hold_ = false;
 }
 
 const PoseVector& DisturbanceObserver::extrapolate(
@@ -120,10 +145,24 @@ const PoseVector& DisturbanceObserver::extrapolate(
     d_used_ += known_change_;
   }
   acceleration_change_.setZero();
+  if (force_trend()) {
+    d_used_.noalias() -= force_gain_ * applied_force_;  // the offset; apply_force() adds D F(k)
+    return d_used_;
+  }
   if (!s_.enabled || !s_.acceleration_trend || !acceleration_change.allFinite()) return d_used_;
   acceleration_change_ = acceleration_change;
   d_used_.noalias() += theta_ * acceleration_change_;
   return d_used_;
+}
+
+void DisturbanceObserver::apply_force(const Eigen::Ref<const Eigen::VectorXd>& force,
+                                      bool hold) noexcept {
+  if (!force_trend() || force.size() != n_ || !force.allFinite()) return;
+  // d_p = d^ + known change + D (F(k) - F(k-1)), the force the law's prediction used
+  force_change_ = force - applied_force_;
+  applied_force_ = force;
+  d_used_.noalias() += force_gain_ * applied_force_;
+  hold_ = hold;
 }
 
 void DisturbanceObserver::remember(const DiscreteModel& model,
@@ -187,8 +226,23 @@ bool DisturbanceObserver::correct_disturbance() noexcept {
   change_ -= d_;
   d_ += change_;
   d_used_ = d_;
+  change_ -= known_change_;  // the trends fit what the controller does not model
   if (s_.acceleration_trend) fit_trend();
+  if (s_.force_trend) fit_force_gain();
   return true;
+}
+
+void DisturbanceObserver::fit_force_gain() noexcept {
+  // D_ii = S_df,i / (S_ff,i + eps) over the pairs (d^(k+1) - d^(k), F(k) - F(k-1)), bounded.
+  if (hold_) return;
+  S_ff_ *= beta_;
+  S_ff_ += force_change_.cwiseAbs2();
+  S_df_ *= beta_;
+  S_df_ += change_.cwiseProduct(force_change_);
+  for (int i = 0; i < n_; ++i) {
+    const double gain = S_df_(i) / (S_ff_(i) + s_.force_trend_regularisation);
+    force_gain_(i, i) = std::isfinite(gain) ? std::clamp(gain, -kMaxForceGain, kMaxForceGain) : 0.0;
+  }
 }
 
 void DisturbanceObserver::fit_trend() noexcept {
@@ -197,7 +251,6 @@ void DisturbanceObserver::fit_trend() noexcept {
   S_aa_ *= beta_;
   S_aa_.noalias() += acceleration_change_ * acceleration_change_.transpose();
   S_da_ *= beta_;
-  change_ -= known_change_;  // the trend fits what the controller does not model
   S_da_.noalias() += change_ * acceleration_change_.transpose();
   regularised_ = S_aa_;
   regularised_.diagonal().array() += s_.trend_regularisation;

@@ -70,6 +70,39 @@
 // filtered d^ lags the plant's changes, and the fit reads the lag as a trend (406 um, with_drives
 // without backlash).
 //
+// force_trend (the default's trend: the force the model lacks moving with the generalized force
+// the drives apply): an inertia error seen from the force side. The plant's a = (M + dM)^-1 F
+// is the model's a = M^-1 (F + d) with d = d0 + D F, D = -dM (M + dM)^-1; per coordinate (D
+// diagonal, a mass-error gain each; the off-diagonal coupling of dM is small against the
+// noise a full fit of it reads, measured below),
+//   d(k) = d^(k) + D (F(k) - F(k-1)),
+// F(k) the generalized force of the coming sample [N, N, N m] (the law's decision: the
+// controller folds D into the prediction's B, B' = B + B_F D G, G = I in the two-step design and
+// R^T T in the direct one, and the offset d^(k) - D F(k-1) into its free response), and D the
+// exponentially weighted, regularised least-squares fit per coordinate of the estimate's
+// changes to the applied force's,
+//   D_ii = S_df,i / (S_ff,i + eps),
+//   S_ff,i = beta S_ff,i + dF_i^2,  S_df,i = beta S_df,i + dd_i dF_i,
+// dd = d^(k+1) - d^(k) less the known change (below), dF = F(k) - F(k-1), beta as above, eps
+// (force_trend_regularisation) the weight of the prior D = 0, and |D_ii| <= kMaxForceGain = 0.25
+// (a plant between 0.8 and 1.33 times the model's mass: B' stays far from singular, and the
+// first pairs of a noisy start cannot swing it further). The regressor
+// is the force the controller applied, known exactly, where the acceleration trend's is the
+// plan's: the force the model lacks follows the plant's acceleration, which the law's
+// corrections move off the plan (at the start from rest the law's first move is half the
+// plan's, so a plan-based Theta is fitted 40 % short, and the corrections themselves meet the
+// heavier plant unmodelled). The fit is held (neither forgetting nor adding a pair) for a
+// sample the controller marks (apply_force's hold: where its drive model's friction is steep,
+// path_controller.hpp), so that friction changes are not read as inertia.
+// Measured (laboratory robot, default path with a 3 s dwell; README's offset-free table; the
+// acceleration trend's figure in brackets): links +20 %, a 0.5 kg payload: 0.795 um (2.58 um;
+// D_xx = -0.1667, the plant's -0.2 / 1.2), the matched run 0.611 um (0.619 um); with_drives
+// without backlash, exact encoders, drive model: 0.645 um (0.857 um; 1.08 um without the hold);
+// with its encoders 18.9 um (22.0 um), without the drive model 21.3 um (21.0 um). It costs
+// where the deadbeat d^ is noisy and no drive model says more: over the encoders' seeds 1-4
+// the drives without the drive model track at 21.3, 28.0, 21.8, 24.6 um (21.0, 25.2, 21.3,
+// 24.0 um), with it at 18.9, 24.0, 18.8, 22.4 um (22.0, 26.2, 21.0, 21.0 um).
+//
 // Known change (extrapolate's second argument): a force the controller models itself (the
 // drive model's friction at the plan's velocity, path_controller.hpp) enters d_p as its change
 // over the step, d_p = d^ + known change (+ the trend), and is kept out of the trend's fit. A
@@ -112,8 +145,24 @@
 //   at the measured drive velocity (1.05-1.07 um: the friction's slope feeds the velocity error
 //   back); the twist's rate with tau_f' at the measured velocity (0.913 um).
 //
-// Ports: in X^(k), the model and input of sample k-1, a(k) - a(k-1); out d^ and d_p [N, N, N m]
-// (n), the filtered X^.
+// - The force trend with a full D (the least-squares fit S_df (S_ff + eps I)^-1): at eps =
+//   1e-12 N^2 a phi column of -1.25e4 from the first samples (the plan hardly moves phi), the
+//   drives runs 177-339 um; at eps = 1e-2 the model error 0.795 um as the diagonal, but the
+//   drives with their encoders 33.7 um (21.0 um; the noise's cross-terms), 0.813 um exact.
+// - The force trend's eps (diagonal, the hold on, bound 0.5): 1e-4 N^2 0.704 um on the model
+//   error but 0.699 um on the drives (exact encoders); 1e-3 0.712 / 0.673 um; 1e-2 (kept)
+//   0.795 / 0.645 um; 1e-1 1.44 / 0.645 um; 1 3.12 / 0.649 um. The hold's width 2, 3 (kept),
+//   5 v_eps: 0.645, 0.645, 0.643 um.
+// - The force trend's bound 0.5 instead of 0.25: the same on the model error and the exact
+//   drives, 21.0 um on the drives with their encoders without the drive model, but 39.1 um on
+//   the encoders' seed 4 (the first two pairs of the start, noise, swing D to +0.5 and -0.5;
+//   24.6 um at 0.25); one-sided, [-0.5, 0] (only a heavier plant): 32.6 um on seed 1.
+// - The force trend's pairs taken only where the plan excites them (|a(k) - a(k-1)| per
+//   coordinate >= 0.02, 0.05, 0.1 m/s^2): nothing gained (the start's first pair is the plan's
+//   own; seed 4 38.6 um at each), the model error 1.86 um at 0.1.
+//
+// Ports: in X^(k), the model and input of sample k-1, a(k) - a(k-1) or F(k) (force_trend); out
+// d^ and d_p [N, N, N m] (n), D, the filtered X^.
 // configure() allocates; update() is noexcept and allocates nothing.
 
 #include <Eigen/Cholesky>
@@ -143,7 +192,13 @@ struct ObserverSettings {
   /// eps of the fit [m^2/s^4 and rad^2/s^4]: the weight of the prior Theta = 0, against the
   /// first few samples' pairs.
   double trend_regularisation = 1e-12;
+  bool force_trend = false;  ///< d = d^ + D (F(k) - F(k-1)), D diagonal, above
+  /// eps of the force trend's fit [N^2 and N^2 m^2]: the weight of the prior D = 0.
+  double force_trend_regularisation = 1e-2;
 };
+
+/// The bound of the force trend's |D_ii| (above).
+inline constexpr double kMaxForceGain = 0.25;
 
 /// The steady-state Kalman gain [K_v; K_a] of the per-DOF model above (K_v [-], K_a [1/s]);
 /// throws when the Riccati recursion does not settle.
@@ -186,14 +241,25 @@ class DisturbanceObserver {
   /// known_change: the change of a force the controller models itself over the same step (the
   /// drive model's friction at the plan's velocity) [N, N, N m], added to d_p and kept out of
   /// the trend's fit.
+  /// With force_trend d_p is the offset d^ + known change - D F(k-1); apply_force() adds D F(k).
   const PoseVector& extrapolate(const Eigen::Ref<const Eigen::VectorXd>& acceleration_change,
                                 const Eigen::Ref<const Eigen::VectorXd>& known_change) noexcept;
+  /// force_trend: the generalized force the drives produce over the coming sample, F(k) [N, N,
+  /// N m], after the law; d_p becomes the whole force predicted for the sample, d^ + known
+  /// change + D (F(k) - F(k-1)). hold: the next update() keeps D's fit as it is (this sample's
+  /// pair is not fitted). Call after extrapolate() and before the next update().
+  void apply_force(const Eigen::Ref<const Eigen::VectorXd>& force, bool hold) noexcept;
+  bool force_trend() const { return s_.enabled && s_.force_trend; }
+  /// d_p [N, N, N m], as extrapolate() or apply_force() left it.
+  const PoseVector& predicted_force() const { return d_used_; }
 
   bool enabled() const { return s_.enabled; }
   /// d^ [N, N, N m]: the generalized force the model lacks, as the plant showed it.
   const PoseVector& disturbance() const { return d_; }
   /// Theta of acceleration_trend [N s^2/m, N s^2/rad, N m s^2/m, ...] (zero without it).
   const PoseMatrix& trend() const { return theta_; }
+  /// D of force_trend [-], diagonal (zero without it).
+  const PoseMatrix& force_gain() const { return force_gain_; }
   /// The last innovation e(k) (2n) [m, m, rad, m/s, m/s, rad/s], for diagnostics.
   const StateVector& innovation() const { return innovation_; }
   /// X^(k) of the last update(), filtered (velocity_gain, or the Kalman gain) [m, m, rad, m/s,
@@ -206,6 +272,7 @@ class DisturbanceObserver {
   bool kalman_update() noexcept;        ///< the Kalman form of update(), after e(k)
   bool correct_disturbance() noexcept;  ///< d^ += the fit of B_F delta to weighted_
   void fit_trend() noexcept;            ///< Theta from the last pair (acceleration_trend)
+  void fit_force_gain() noexcept;       ///< D from the last pair (force_trend)
 
   ObserverSettings s_;
   int n_ = 0;
@@ -224,6 +291,10 @@ class DisturbanceObserver {
       known_change_;  ///< d_p, a(k) - a(k-1), d^(k+1) - d^(k)
   PoseMatrix theta_, S_aa_, S_da_, regularised_;
   Eigen::LLT<PoseMatrix> llt_;
+  // force_trend: F(k-1), F(k) - F(k-1), the fit's sums S_ff, S_df (diagonal), D.
+  PoseVector applied_force_, force_change_, S_ff_, S_df_;
+  PoseMatrix force_gain_;
+  bool hold_ = false;  ///< the last apply_force()'s hold
   double beta_ = 0.0;
 };
 

@@ -104,6 +104,8 @@ void PathController::configure(const RobotModel& model, const ControllerSettings
   friction_change_.setZero(n);
   moment_force_.setZero(n);
   known_step_.setZero(2 * n);
+  applied_force_.setZero(n);
+  force_gain_.setZero(n, m);
   free_.setZero(2 * n);
   free_next_.setZero(2 * n);
   w_known_.setZero(settings.law.horizon * n);
@@ -186,6 +188,7 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
       out.disturbance = observer_.extrapolate(acceleration_change_);
     }
     predicted_.d.noalias() += B_F_ * out.disturbance;
+    if (observer_.force_trend()) force_gain_input();
   }
   predict(predicted_, X_, settings_.law.horizon, n, prediction_);
   u_before_ = u_prev_;
@@ -201,6 +204,17 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   out.u = u_all_.head(nu);
   u_prev_ = out.u;
   if (observer_.enabled() || settings_.gear_stiffness > 0.0) produced_input(out.u);
+  if (observer_.force_trend()) {
+    // F(k) = G alpha u(k), the force the drives produce; the fit holds where the drive model's
+    // friction is steep.
+    if (linearizer_.design() == Design::kTwoStep) {
+      applied_force_ = u_produced_;
+    } else {
+      applied_force_.noalias() = linearizer_.terms().RtT * u_produced_;
+    }
+    observer_.apply_force(applied_force_, friction_is_steep());
+    out.disturbance = observer_.predicted_force();
+  }
   if (with_known_step) {
     observer_.remember(discrete_, B_F_, X_, u_produced_, known_step_);
   } else if (observer_.enabled()) {
@@ -216,6 +230,26 @@ ControllerStatus PathController::step(const Eigen::Ref<const Eigen::VectorXd>& q
   }
   return out.status = law == LawStatus::kPseudoInverse ? ControllerStatus::kPseudoInverse
                                                        : ControllerStatus::kOk;
+}
+
+void PathController::force_gain_input() noexcept {
+  // B' = B + B_F D G: the force trend's share of the coming samples' force, D F(j) (G = I in
+  // the two-step design, R^T T in the direct one).
+  if (linearizer_.design() == Design::kTwoStep) {
+    predicted_.B.noalias() += B_F_ * observer_.force_gain();
+    return;
+  }
+  force_gain_.noalias() = observer_.force_gain() * linearizer_.terms().RtT;
+  predicted_.B.noalias() += B_F_ * force_gain_;
+}
+
+bool PathController::friction_is_steep() const noexcept {
+  // A drive within kSteepFrictionWidths v_eps of rest at either end of the coming sample: the
+  // slope of c tanh(v / v_eps) is above 1 % of its c / v_eps at rest there.
+  if (!settings_.models_friction() || !(settings_.coulomb_friction > 0.0)) return false;
+  const double band = kSteepFrictionWidths * settings_.coulomb_velocity;
+  return drive_velocity_.cwiseAbs().minCoeff() < band ||
+         drive_velocity_next_.cwiseAbs().minCoeff() < band;
 }
 
 void PathController::planned_drive_velocity(const Eigen::Ref<const Eigen::VectorXd>& w,

@@ -6,7 +6,17 @@
 //   X^, u(k-1) -> Linearizer -> (6) -> predict -> (7, 8) -> PredictiveLaw -> (11) or (13-16)
 //   X^ -> DisturbanceObserver -> d^ -> f of (7) shifted by B_F d^ at every stage
 //   (observer.acceleration_trend: by B_F d_p, d_p = d^ + Theta (a(k) - a(k-1)), a(k) the
-//   planned acceleration over the coming sample, (v_ref(k+1) - v_ref(k)) / Ts from w')
+//   planned acceleration over the coming sample, (v_ref(k+1) - v_ref(k)) / Ts from w';
+//   observer.force_trend, the default's: by B_F (d^ - D F(k-1)), and B by B_F D G, the force
+//   the model lacks moving with the generalized force F = G u the law decides, G = I two-step,
+//   R^T T direct; disturbance_observer.hpp)
+//
+// The force trend's fit is held for a sample in which a drive's planned velocity, at either
+// end, lies within kSteepFrictionWidths = 3 v_eps of rest (a drive model with Coulomb friction,
+// below): the tanh's slope there (c / v_eps = 30 N m s/rad at rest) turns a velocity error
+// into a force change the fit would read as inertia. Measured (with_drives without backlash,
+// exact encoders, drive model): at the start from rest the first pair gave D_xx = +0.05 (a
+// lighter plant) and the start-up error 1.08 um; held, 0.645 um (0.857 um without the trend).
 //
 // Anti-windup (two-step design, observer on): the observer remembers the generalized force the
 // drives can produce, alpha u(k), alpha the largest fraction of u(k) within the torque limits
@@ -83,6 +93,9 @@ namespace pgpc {
 
 enum class Criterion { kPaper, kTracking };
 
+/// The force trend's hold: a drive within this many v_eps of rest (above).
+inline constexpr double kSteepFrictionWidths = 3.0;
+
 struct ControllerSettings {
   Design design = Design::kTwoStep;
   LawSettings law;  ///< law.velocity_weight is set by configure() from the criterion
@@ -129,7 +142,7 @@ struct ControllerOutput {
   InputVector u;           ///< u(k): FM [N, N, N m] (two-step) or drive torques [N m] (direct)
   PoseVector pose;         ///< x^ [m, m, rad]
   PoseVector velocity;     ///< x^' [m/s, m/s, rad/s]
-  PoseVector disturbance;  ///< d_p [N, N, N m]: d^ and its trend (zero without the observer)
+  PoseVector disturbance;  ///< d_p [N, N, N m]: the force predicted for the sample (0: no observer)
   double sqrt_J = 0.0;     ///< |c_z| of (16), or sqrt of (9) for the classical law
   ControllerStatus status = ControllerStatus::kOk;
 };
@@ -155,7 +168,8 @@ class PathController {
   const ActuationMatrix& actuation() const { return linearizer_.terms().RtT; }
   /// (6) at the last estimate, as linearised (without the disturbance estimate).
   const DiscreteModel& discrete_model() const { return discrete_; }
-  /// (6) the prediction used: d shifted by B_F d^ (equal to discrete_model() without observer).
+  /// (6) the prediction used: d shifted by B_F d_p, and B by B_F D G with the force trend (equal
+  /// to discrete_model() without observer).
   const DiscreteModel& predicted_model() const { return predicted_; }
   const DisturbanceObserver& observer() const { return observer_; }
   const Prediction& prediction() const { return prediction_; }
@@ -166,6 +180,11 @@ class PathController {
   void disturbance_input_matrix() noexcept;  ///< B_F_ at the last linearisation
   /// alpha u(k) into u_produced_ (and its drive torques into saturated_, two-step design).
   void produced_input(const InputVector& u) noexcept;
+  /// predicted_.B += B_F D G (observer.force_trend).
+  void force_gain_input() noexcept;
+  /// A drive's planned velocity within kSteepFrictionWidths v_eps of rest in the coming sample
+  /// (the force trend's hold; false without a drive model's Coulomb friction).
+  bool friction_is_steep() const noexcept;
   /// a(k) - a(k-1) of the plan into acceleration_change_ (observer.acceleration_trend).
   void planned_acceleration_change(const Eigen::Ref<const Eigen::VectorXd>& wv) noexcept;
   /// v(k+1) = R_q1(w(k+1)) w'(k+1) into drive_velocity_next_, v(k) and v(k-1) moved on (drive
@@ -220,6 +239,8 @@ class PathController {
   PoseVector friction_change_;          ///< FM_f(k) - FM_f(k-1)
   PoseVector moment_force_;             ///< G [N, N, N m]
   StateVector known_step_;              ///< e = [Ts B_F,v G; 0] (zero without friction)
+  PoseVector applied_force_;            ///< F(k) = G alpha u(k) [N, N, N m] (force trend)
+  ActuationMatrix force_gain_;          ///< D R^T T (force trend, direct design)
   StateVector free_, free_next_;        ///< A^j e
   Eigen::VectorXd w_known_, wv_known_;  ///< w, w' less the free response of e
 };

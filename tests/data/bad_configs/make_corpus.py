@@ -170,6 +170,21 @@ case("controller_observer_trend_with_kalman_form",
 case("controller_observer_trend_memory_without_trend",
      *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {trend_memory: 2.0}")),
      "controller.yaml", "trend_memory", "")
+case("controller_observer_force_trend_with_acceleration_trend",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {acceleration_trend: true, "
+                "force_trend: true}")),
+     "controller.yaml", "force_trend", "not with acceleration_trend")
+case("controller_observer_force_trend_with_kalman_form",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {force_trend: true, "
+                "velocity_noise: 1.0e-3, disturbance_noise: 0.05}")),
+     "controller.yaml", "force_trend", "not with the Kalman form")
+case("controller_observer_force_trend_regularisation_without_trend",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {force_trend_regularisation: 1.0}")),
+     "controller.yaml", "force_trend_regularisation", "only used with force_trend")
+case("controller_observer_force_trend_regularisation_zero",
+     *C(replace(CONTROLLER, "criterion: paper", "criterion: tracking\n  observer: {force_trend: true, "
+                "force_trend_regularisation: 0.0}")),
+     "controller.yaml", "force_trend_regularisation", "")
 case("controller_drive_model_negative_gear_stiffness",
      *C(CONTROLLER + "drive_model: {gear_stiffness: -3.0e5}\n"),
      "controller.yaml", "gear_stiffness", "must be >= 0")
