@@ -129,11 +129,11 @@ def criteria_and_observer(binary, out):
     default = os.path.join(ROOT, "config/controllers/default.yaml")
     ab = [("  antibacklash: false", "  antibacklash: true\n  signs: [1, -1, 1, -1]\n  tau_min: 0.5")]
     paper = [("criterion: tracking ", "criterion: paper    "), ("  velocity_samples: 0.2", "#"),
-             ("  observer: {enabled: true, gain: 1.0, acceleration_trend: true}", "#")]
+             ("  observer: {enabled: true, gain: 1.0, force_trend: true}", "#")]
     direct = [("design: two_step ", "design: direct   ")]
-    no_obs = [("observer: {enabled: true, gain: 1.0, acceleration_trend: true}", "observer: {enabled: false}")]
+    no_obs = [("observer: {enabled: true, gain: 1.0, force_trend: true}", "observer: {enabled: false}")]
     # The Kalman form: the encoders' velocity noise declared (disturbance_observer.hpp).
-    kalman = [("observer: {enabled: true, gain: 1.0, acceleration_trend: true}",
+    kalman = [("observer: {enabled: true, gain: 1.0, force_trend: true}",
                "observer: {enabled: true, velocity_noise: 1.0e-3, disturbance_noise: 0.05}")]
     pairs = [("two-step", []), ("two-step, antibacklash", ab), ("direct", direct)]
     lines = ["", "## The tracking criterion (default) against the paper's (9)", "",
@@ -217,11 +217,11 @@ def criteria_and_observer(binary, out):
               "encoder noise makes the lambda = 1e-12 law dither at rest (the sign changes of the "
               "last rows), with or without the observer. The model error is an inertia error, "
               "proportional to the acceleration, which a constant-force estimate follows a sample "
-              "late; the default observer's acceleration trend (the force's fitted change with "
-              "the planned acceleration) removes most of the rest, but not in the first samples "
-              "of the motion, before it is learned. With the gear play the deadbeat observer lets "
-              "the encoders' velocity noise carry the drives across the play (limits hit; the trend makes "
-              "that worse); the "
+              "late; the default observer's force trend (a mass-error gain per coordinate, "
+              "fitted to the changes of the force applied and folded into the prediction) removes "
+              "most of the rest, from the first samples of the motion on. With the gear play the "
+              "deadbeat observer lets the encoders' velocity noise carry the drives across the "
+              "play (limits hit); the "
               "Kalman form, its gain from the velocity noise the controller declares "
               "(1e-3 rad/s) and a slow disturbance (0.05 rad/s^2 per sample), tracks near the "
               "estimate error (last row)."]

@@ -12,10 +12,15 @@
 #       velocity_weight  [s] the velocity rows' weight in the fit of the force (1)
 #       max_disturbance  [N, N m] bound of |d^_i| (0: none)
 #       velocity_gain    (0, 1]: L of the fixed-gain velocity filter (1: the reading as it is)
-#       acceleration_trend  the force predicted for the coming sample moves with the planned
-#                        acceleration, d^ + Theta (a(k) - a(k-1)), Theta fitted online (an
-#                        inertia error); nothing at rest. trend_memory [s] the fit's time
-#                        constant (1), trend_regularisation its eps (1e-12).
+#       force_trend      the force the model lacks moves with the generalized force the
+#                        drives apply, d^ + D (F(k) - F(k-1)), D a mass-error gain per coordinate
+#                        fitted online (an inertia error, a payload) and folded into the
+#                        prediction's B; held where the drive model's friction is steep.
+#                        trend_memory [s] the fit's time constant (1), force_trend_regularisation
+#                        its eps [N^2] (1e-2).
+#       acceleration_trend  the same on the planned acceleration, d^ + Theta (a(k) - a(k-1))
+#                        (instead of force_trend; measured worse: README, issue 10);
+#                        trend_regularisation its eps (1e-12).
 #       velocity_noise, disturbance_noise  the Kalman form: a steady-state Kalman filter of
 #                        the velocity and the force, its gain from the encoders' velocity noise
 #                        at the joint [rad/s, std] and the change of the force's acceleration
@@ -40,7 +45,7 @@ name: default
 gpc:
   criterion: tracking    # tracking (default) | paper: the paper's (9) exactly
   velocity_samples: 0.2  # q_v = (0.2 Ts)^2: a velocity error weighs as the pose error it makes in Ts/5
-  observer: {enabled: true, gain: 1.0, acceleration_trend: true}   # deadbeat d^, plus its trend
+  observer: {enabled: true, gain: 1.0, force_trend: true}   # deadbeat d^, plus its trend
   design: two_step       # two_step: inputs FM, drives by (17) | direct: inputs are drive torques
   solver: square_root    # square_root (13)-(16), structured | square_root_dense | classical (11)
   horizon: 10            # N

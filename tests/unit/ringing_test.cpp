@@ -169,7 +169,7 @@ std::string without_observer() {
   const std::string file = temp_file("default_no_observer.yaml");
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string on = "observer: {enabled: true, gain: 1.0, acceleration_trend: true}";
+  const std::string on = "observer: {enabled: true, gain: 1.0, force_trend: true}";
   const std::size_t at = text.find(on);
   EXPECT_NE(at, std::string::npos) << "default.yaml no longer says " << on;
   if (at != std::string::npos) text.replace(at, on.size(), "observer: {enabled: false}");
@@ -200,7 +200,7 @@ std::string default_controller_with(const std::string& file_name, const std::str
   std::ifstream in(source_path("config/controllers/default.yaml"));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   std::vector<std::pair<std::string, std::string>> replacements = {
-      {"observer: {enabled: true, gain: 1.0, acceleration_trend: true}", "observer: " + observer}};
+      {"observer: {enabled: true, gain: 1.0, force_trend: true}", "observer: " + observer}};
   replacements.insert(replacements.end(), more.begin(), more.end());
   for (const auto& [from, to] : replacements) {
     const std::size_t at = text.find(from);
@@ -237,25 +237,34 @@ TEST(OffsetFree, TheObserverRemovesMostOfAModelErrorTheControllerDoesNotKnow) {
   const DwellRun observed = dwell_run("model_error", with, plant);
   const DwellRun constant = dwell_run("model_error_no_trend",
                                       default_with_observer("no_trend", "{enabled: true}"), plant);
+  const DwellRun planned =
+      dwell_run("model_error_acceleration_trend",
+                default_with_observer("acceleration_trend",
+                                      "{enabled: true, gain: 1.0, acceleration_trend: true}"),
+                plant);
   const DwellRun blind = dwell_run("model_error_off", without_observer(), plant);
   record("matched", matched);
   record("model_error_observer_on", observed);
   record("model_error_observer_no_trend", constant);
+  record("model_error_acceleration_trend", planned);
   record("model_error_observer_off", blind);
   EXPECT_TRUE(observed.result.info.observer);
   EXPECT_FALSE(blind.result.info.observer);
   EXPECT_TRUE(observed.result.summary.passed) << observed.result.summary.verdict;
-  // Measured: 2.58 um with the acceleration trend (the default), 7.8 um without it, 57.7 um
-  // with the observer off; matched 0.62 um. The target, 2x the matched run, is not met:
-  // the force the model lacks is an inertia error, proportional to the acceleration; a
-  // constant-force estimate lags it by a sample, and the trend's fit needs the first samples of
-  // the motion to learn Theta (the largest error is at t = 0.02 s; 1.39 um after 0.5 s).
+  // Measured: 0.795 um with the force trend (the default; D_xx = -0.1667), 2.58 um with the
+  // acceleration trend instead, 7.8 um without a trend, 57.7 um with the observer off; matched
+  // 0.611 um. The force the model lacks is an inertia error, proportional to the plant's
+  // acceleration: a constant-force estimate lags it by a sample, and the planned acceleration
+  // misses the law's own corrections (at the start from rest its first move is half the plan's).
+  // The target, 2x the matched run, is met (1.30x).
   EXPECT_LE(observed.result.summary.max_tracking_error_m,
+            2.0 * matched.result.summary.max_tracking_error_m);
+  EXPECT_LE(observed.result.summary.max_tracking_error_m,
+            0.5 * planned.result.summary.max_tracking_error_m);
+  EXPECT_LE(planned.result.summary.max_tracking_error_m,
             0.5 * constant.result.summary.max_tracking_error_m);
   EXPECT_LE(constant.result.summary.max_tracking_error_m,
             0.2 * blind.result.summary.max_tracking_error_m);
-  EXPECT_LE(observed.result.summary.max_tracking_error_m,
-            5.0 * matched.result.summary.max_tracking_error_m);
   // The trend adds nothing at rest (the planned acceleration does not change there).
   EXPECT_EQ(observed.rest.sign_changes, 0);
   EXPECT_LE(observed.rest.max_step_share, 1e-4);
@@ -272,7 +281,7 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
       dwell_run("drives_clean_off", without_observer(), drives_plant("clean", false));
   const DwellRun noisy = dwell_run("drives_noisy", with, drives_plant("noisy", true));
   const std::string geared =
-      geared_controller_with("geared", "{enabled: true, gain: 1.0, acceleration_trend: true}", {});
+      geared_controller_with("geared", "{enabled: true, gain: 1.0, force_trend: true}", {});
   const DwellRun geared_clean =
       dwell_run("drives_geared_clean", geared, drives_plant("clean", false));
   const DwellRun geared_noisy =
@@ -301,14 +310,15 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
                  std::to_string(clean.result.summary.max_estimate_error_m * 1e6));
   RecordProperty("drives_encoders_estimate_error_um",
                  std::to_string(noisy.result.summary.max_estimate_error_m * 1e6));
-  // Measured: 13.7 um (14.2 um without the trend, 29.6 um observer off) against a 9.2 um
-  // estimate error; the ideal plant's 0.62 um: the 1.5x is not met, the gears' twist
-  // is invisible to the motor-side encoders.
+  // Measured: 13.3 um (13.7 um with the acceleration trend, 29.6 um observer off) against a
+  // 9.3 um estimate error; the ideal plant's 0.61 um: the 1.5x is not met without the
+  // drive model, the gears' twist is invisible to the motor-side encoders.
   EXPECT_LE(clean.result.summary.max_tracking_error_m,
             0.6 * clean_off.result.summary.max_tracking_error_m);
   EXPECT_LE(clean.result.summary.max_tracking_error_m,
             2.0 * clean.result.summary.max_estimate_error_m);
-  // Measured: 21.0 um against a 10.9 um estimate error, no allocation at the limit. Not met:
+  // Measured: 21.3 um against a 10.8 um estimate error (21.0 um against 10.9 um with the
+  // acceleration trend), no allocation at the limit. Not met:
   // the encoder noise makes the lambda = 1e-12 law dither at rest (947 sign changes), with the
   // Kalman form too (its disturbance_noise 0.05: 27.6 um against 9.9 um, 912).
   EXPECT_LE(noisy.result.summary.max_tracking_error_m,
@@ -319,9 +329,11 @@ TEST(OffsetFree, OnTheDrivesPlantWithoutBacklashTheErrorStaysNearTheEstimateErro
   // of config/plants/with_drives.yaml) reads the joint side, q1_encoder - (tau - tau_f) / k and
   // the twist's rate, and predicts the friction at the plan's drive velocity, its mean and its
   // first moment over the sample (path_controller.hpp). Measured: estimate error 0.072 um
-  // (9.25 um without; the gears alone 0.76 um), tracking 0.857 um (13.7 um; the gears alone
-  // 8.38 um) against the ideal plant's 0.619 um: the 1.5x (0.93 um) is met. With the
-  // encoders: estimate 2.71 um (10.9 um), tracking 22.0 um (21.0 um), no limit hit.
+  // (9.25 um without; the gears alone 0.76 um), tracking 0.645 um with the force trend, its fit
+  // held where the friction is steep (0.857 um with the acceleration trend; 13.7 um without the
+  // drive model; the gears alone 8.38 um) against the ideal plant's 0.611 um: the 1.5x
+  // is met (1.06x). With the encoders: estimate 2.84 um (10.8 um), tracking 18.9 um (21.3 um;
+  // 22.0 um with the acceleration trend), no limit hit.
   EXPECT_LE(geared_clean.result.summary.max_tracking_error_m,
             1.5 * ideal.result.summary.max_tracking_error_m);
   EXPECT_LE(geared_clean.result.summary.max_estimate_error_m,

@@ -66,9 +66,9 @@
 // 7.8 um without the trend (matched: 0.62 um); its largest error is in the first samples of the
 // motion, before Theta is learned. It costs where the deadbeat estimate is itself too noisy: with
 // the gear play and antibacklash (no declared noise, a case that hits the limits either way)
-// 1.17 mm against 442 um; the Kalman form is the tuning there. Not with the Kalman form: its
-// filtered d^ lags the plant's changes, and the fit reads the lag as a trend (406 um, with_drives
-// without backlash).
+// 1.17 mm against 442 um (the force trend: 450 um); the Kalman form is the tuning there. Not
+// with the Kalman form: its filtered d^ lags the plant's changes, and the fit reads the lag as a
+// trend (406 um, with_drives without backlash).
 //
 // force_trend (the default's trend: the force the model lacks moving with the generalized force
 // the drives apply): an inertia error seen from the force side. The plant's a = (M + dM)^-1 F
