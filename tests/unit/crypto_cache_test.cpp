@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace pgpc::dds {
@@ -53,6 +54,20 @@ Mac one_shot(const std::vector<unsigned char>& key, const std::vector<unsigned c
                  &size),
             nullptr);
   return mac;
+}
+
+// EVP_DigestSignInit with SHA-256 on `ctx` (as it is) and `pkey`, then the MAC of `data`; and
+// whether the initialisation was answered from the cache (copied_inits went up).
+std::pair<Mac, bool> init_and_sign(EVP_MD_CTX* ctx, EVP_PKEY* pkey,
+                                   const std::vector<unsigned char>& data) {
+  const std::uint64_t copied_before = crypto_cache_counts().copied_inits;
+  Mac mac{};
+  std::size_t size = mac.size();
+  EXPECT_EQ(EVP_DigestSignInit(ctx, nullptr, EVP_sha256(), nullptr, pkey), 1);
+  const bool copied = crypto_cache_counts().copied_inits != copied_before;
+  EXPECT_EQ(EVP_DigestSignUpdate(ctx, data.data(), data.size()), 1);
+  EXPECT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  return {mac, copied};
 }
 
 std::vector<unsigned char> bytes(std::size_t n, std::uint32_t seed) {
@@ -131,15 +146,9 @@ TEST_F(CryptoCache, AKeyEvictedWhileHeldStillSignsRight) {
     const auto other = bytes(32, 20000 + static_cast<std::uint32_t>(i));
     fastdds_sequence(other, data);
   }
-  const CryptoCacheCounts before = crypto_cache_counts();
   EVP_MD_CTX* ctx = EVP_MD_CTX_new();
-  ASSERT_EQ(EVP_DigestSignInit(ctx, nullptr, EVP_sha256(), nullptr, held), 1);
-  EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits)
-      << "an evicted key's initialisation came from the cache";
-  ASSERT_EQ(EVP_DigestSignUpdate(ctx, data.data(), data.size()), 1);
-  Mac mac{};
-  std::size_t size = mac.size();
-  ASSERT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  const auto [mac, copied] = init_and_sign(ctx, held, data);
+  EXPECT_FALSE(copied) << "an evicted key's initialisation came from the cache";
   EXPECT_EQ(mac, one_shot(key, data));
   EVP_MD_CTX_free(ctx);
   EVP_PKEY_free(held);
@@ -152,13 +161,8 @@ TEST_F(CryptoCache, AContextAlreadyInUseIsInitialisedByOpenSsl) {
   EVP_PKEY* pkey = EVP_PKEY_new_mac_key(EVP_PKEY_HMAC, nullptr, key.data(), 32);
   EVP_MD_CTX* ctx = EVP_MD_CTX_new();
   ASSERT_EQ(EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr), 1);  // a digest set: not fresh
-  const CryptoCacheCounts before = crypto_cache_counts();
-  ASSERT_EQ(EVP_DigestSignInit(ctx, nullptr, EVP_sha256(), nullptr, pkey), 1);
-  EXPECT_EQ(crypto_cache_counts().copied_inits, before.copied_inits);
-  ASSERT_EQ(EVP_DigestSignUpdate(ctx, data.data(), data.size()), 1);
-  Mac mac{};
-  std::size_t size = mac.size();
-  ASSERT_EQ(EVP_DigestSignFinal(ctx, mac.data(), &size), 1);
+  const auto [mac, copied] = init_and_sign(ctx, pkey, data);
+  EXPECT_FALSE(copied);
   EXPECT_EQ(mac, one_shot(key, data));
   EVP_MD_CTX_free(ctx);
   EVP_PKEY_free(pkey);
