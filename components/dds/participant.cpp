@@ -62,6 +62,12 @@ std::vector<std::string> local_ipv4_addresses() {
   return addresses;
 }
 
+/// Whether a shm deployment leaves SHM out and keeps to UDP: under DDS Security (below, where the
+/// transports are built).
+bool shm_left_out(const ParticipantOptions& options) {
+  return options.transport == Transport::kShm && options.security.has_value();
+}
+
 /// Throws unless every entry is a dotted IPv4 address and at least one is this host's (Fast DDS
 /// matches the whitelist against the host's addresses and, finding none, binds to nothing).
 void check_interfaces(const std::vector<std::string>& interfaces) {
@@ -275,14 +281,14 @@ ParticipantImpl::ParticipantImpl(ParticipantOptions participant_options)
   // two UDP sends per DriveCommand with two readers), so every receiver decrypted it twice.
   // Reliable samples went over SHM only; lockstep showed no measurable difference over UDP
   // (deploy/README.md, "Transport").
-  if (options.transport == Transport::kShm && options.security) {
+  if (shm_left_out(options)) {
     log_info(
         "DDS Security: transport shm keeps to UDP on %s (data sharing is refused under "
         "protection, and SHM beside UDP made every best-effort sample arrive twice; "
         "deploy/README.md, \"Transport\")",
         options.interfaces.empty() ? "every interface" : options.interfaces.front().c_str());
   }
-  if (options.transport == Transport::kShm && !options.security) {
+  if (options.transport == Transport::kShm && !shm_left_out(options)) {
     auto shm = std::make_shared<rtps::SharedMemTransportDescriptor>();
     // RTPSParticipantImpl's built-in SHM: twice the larger socket buffer (0: its 512 KiB
     // default), the UDP transport's maximum message size.
@@ -431,9 +437,7 @@ std::string ParticipantImpl::where() const {
   for (const std::string& address : options.interfaces) udp += (udp.empty() ? "" : ",") + address;
   return "domain " + std::to_string(options.domain_id) + ", profiles " + options.qos_file +
          ", transport " + to_string(options.transport) +
-         (options.transport == Transport::kShm && options.security
-              ? std::string(" (UDP only under DDS Security)")
-              : std::string()) +
+         (shm_left_out(options) ? std::string(" (UDP only under DDS Security)") : std::string()) +
          ", UDP on " + (udp.empty() ? std::string("every interface") : udp) +
          (options.security ? ", DDS Security with " + options.security->identity_certificate
                            : std::string(", DDS Security off"));

@@ -98,12 +98,13 @@ void collect(R& reader, SampleTable* table, McapRecording* mcap, const std::atom
     reader.set_on_data(take_all);
     while (!done.load()) std::this_thread::sleep_for(kCallbackPoll);
     reader.set_on_data({});
-  }
-  while (!done.load()) {
-    if (reader.wait(node::kPoll) == dds::WaitResult::kStopped) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  } else {
+    while (!done.load()) {
+      if (reader.wait(node::kPoll) == dds::WaitResult::kStopped) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      take_all();
     }
-    take_all();
   }
   take_all();
 }

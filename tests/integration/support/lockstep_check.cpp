@@ -8,6 +8,7 @@
 
 #include "child_process.hpp"
 #include "log_compare.hpp"
+#include "rtps_attack.hpp"
 #include "run_files.hpp"
 #include "system_run.hpp"
 
@@ -91,31 +92,25 @@ void expect_lockstep_reproduces_offline(const PaperCase& c) {
   ASSERT_TRUE(samples.has_value()) << "run.json has no summary.samples";
   EXPECT_EQ(static_cast<std::size_t>(*samples), diff.rows_reference);
 
-  // Under security every process derived its session keys from the cache
-  // (dds/crypto_cache.hpp): libfastrtps's calls were bound to it, and the loop above
-  // decrypted with what it gave.
-  for (const char* name :
-       {"trajectory_planner", "gpc_controller", "drive_allocator", "plant_simulator", "recorder"}) {
-    const YAML::Node stats = load_json(dir.file(std::string("run/") + name + ".json"));
+  // Each process's stats:
+  // - under security every process derived its session keys from the cache
+  //   (dds/crypto_cache.hpp): libfastrtps's calls were bound to it, and the loop above
+  //   decrypted with what it gave;
+  // - at SCHED_FIFO every process says it ran at that priority, the recorder too (the caller
+  //   skips where SCHED_FIFO is refused).
+  for (const std::string& name : sim_component_names()) {
+    const YAML::Node stats = load_json(dir.file("run/" + name + ".json"));
     ASSERT_TRUE(stats) << "no or unreadable stats of " << name;
     const std::optional<double> hits = number_at(stats, "crypto_cache.hits");
     if (c.security_off) {
       EXPECT_FALSE(hits.has_value()) << name << " reports a crypto cache with security off";
-      continue;
+    } else {
+      const std::optional<double> misses = number_at(stats, "crypto_cache.misses");
+      ASSERT_TRUE(hits.has_value() && misses.has_value()) << name << ": no crypto_cache";
+      EXPECT_GT(*misses, 0.0) << name;
+      EXPECT_GT(*hits, 10.0 * *misses) << name << ": the session keys were not cached";
     }
-    const std::optional<double> misses = number_at(stats, "crypto_cache.misses");
-    ASSERT_TRUE(hits.has_value() && misses.has_value()) << name << ": no crypto_cache";
-    EXPECT_GT(*misses, 0.0) << name;
-    EXPECT_GT(*hits, 10.0 * *misses) << name << ": the session keys were not cached";
-  }
-
-  if (c.fifo_priority > 0) {
-    // Every process says it ran at that priority, the recorder too (the caller skips where
-    // SCHED_FIFO is refused).
-    for (const char* name : {"trajectory_planner", "gpc_controller", "drive_allocator",
-                             "plant_simulator", "recorder"}) {
-      const YAML::Node stats = load_json(dir.file(std::string("run/") + name + ".json"));
-      ASSERT_TRUE(stats) << "no or unreadable stats of " << name;
+    if (c.fifo_priority > 0) {
       EXPECT_EQ(number_at(stats, "lockstep.fifo_priority"), std::optional<double>(c.fifo_priority))
           << name;
     }
